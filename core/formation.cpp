@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/fastmath.hpp"
+
 namespace pfmc {
 
 Graph Graph::build(int n_parafoils, const std::vector<Edge>& edges) {
@@ -62,7 +64,7 @@ Vec2 velocity_term_mps2(double lambda_s, double eta_s, const Vec2& v_i_mps,
 }
 
 double repulsion_weight(double distance_m) {
-  return 200.0 * std::exp(-1.5 * distance_m / 13.5);
+  return 200.0 * fm::exp(-1.5 * distance_m / 13.5);
 }
 
 Vec2 repulsion_sum_m(const Vec2* rel_m, int n_rel) {

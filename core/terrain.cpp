@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/fastmath.hpp"
+
 namespace pfmc {
 
 double terrain_height_m(const TerrainParams& terrain, double x_m, double y_m) {
@@ -11,7 +13,7 @@ double terrain_height_m(const TerrainParams& terrain, double x_m, double y_m) {
     const double u = (x_m - pk.x_m) / pk.xs_m;
     const double v = (y_m - pk.y_m) / pk.ys_m;
     const double q = u * u + v * v;
-    if (q < 25.0) h += pk.height_m * std::exp(-q);  // exp(-25) < 1.4e-11: below a micrometre for any peak
+    if (q < 25.0) h += pk.height_m * fm::exp(-q);  // exp(-25) < 1.4e-11: below a micrometre for any peak
   }
   return h;
 }

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/fastmath.hpp"
+
 namespace pfmc {
 
 double VehicleParams::gamma_shallow_rad() const { return -std::atan(1.0 / shallow_glide_ratio); }
@@ -33,9 +35,9 @@ VehicleCommand command_from_accel(const VehicleLimits& lim, const Vec2& v_ground
   const double a_h = a_plus.norm();
   VehicleCommand c;
   // A zero air-velocity command has no direction: hold the heading.
-  c.heading_rad = a_h > 1e-9 ? std::atan2(a_plus.y(), a_plus.x()) : current_heading_rad;
+  c.heading_rad = a_h > 1e-9 ? fm::atan2(a_plus.y(), a_plus.x()) : current_heading_rad;
   const double slope = std::clamp(tan_gamma_cmd, lim.tan_gamma_steep, lim.tan_gamma_shallow);
-  c.gamma_rad = std::atan(slope);
+  c.gamma_rad = fm::atan(slope);
   // |a⁺| with a⁺_z = |a⁺_xy| tan γ.
   c.airspeed_mps = std::clamp(a_h * std::sqrt(1.0 + slope * slope), vp.min_airspeed_mps, vp.max_airspeed_mps);
   return c;
@@ -73,8 +75,11 @@ void actuate(const VehicleParams& vp, const VehicleCommand& cmd, double dt_s, Ve
 }
 
 Vec3 air_velocity_mps(const VehicleState& s) {
-  const double vh = s.airspeed_mps * std::cos(s.gamma_rad);
-  return Vec3(vh * std::cos(s.heading_rad), vh * std::sin(s.heading_rad), s.airspeed_mps * std::sin(s.gamma_rad));
+  double sg, cg, sh, ch;
+  fm::sincos(s.gamma_rad, sg, cg);
+  fm::sincos(s.heading_rad, sh, ch);
+  const double vh = s.airspeed_mps * cg;
+  return Vec3(vh * ch, vh * sh, s.airspeed_mps * sg);
 }
 
 Vec3 kinematics_mps(const VehicleState& s, const Vec3& wind_mps) { return air_velocity_mps(s) + wind_mps; }

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/fastmath.hpp"
+
 #include <boost/random/normal_distribution.hpp>
 #include <boost/random/uniform_real_distribution.hpp>
 
@@ -82,7 +84,9 @@ Vec2 GustGenerator::draw_knot(Stream& s) {
   boost::random::normal_distribution<double> n01;
   const double m = std::abs(1.0 + p_.paper_speed_spread * n01(s.engine));
   s.knot_direction_rad += p_.paper_direction_step_rad * n01(s.engine);
-  return m * Vec2(std::cos(s.knot_direction_rad), std::sin(s.knot_direction_rad));
+  double sd, cd;
+  fm::sincos(s.knot_direction_rad, sd, cd);
+  return m * Vec2(cd, sd);
 }
 
 Vec2 GustGenerator::step_paper(Stream& s, double t_s) {
@@ -92,7 +96,7 @@ Vec2 GustGenerator::step_paper(Stream& s, double t_s) {
     s.knot_next_time_s += p_.paper_knot_interval_s;
   }
   const double f = 1.0 - (s.knot_next_time_s - t_s) / p_.paper_knot_interval_s;
-  const double w = 0.5 * (1.0 - std::cos(kPi * f));  // smooth (C¹) between knots
+  const double w = 0.5 * (1.0 - fm::cos(kPi * f));  // smooth (C¹) between knots
   return p_.paper_mean_speed_mps * ((1.0 - w) * s.knot_prev + w * s.knot_next);
 }
 
@@ -101,14 +105,14 @@ Vec2 GustGenerator::step_dryden(Stream& s, double height_agl_m) {
   const DrydenScales sc = dryden_scales(p_, height_agl_m);
   const double tau = sc.length_u_m / p_.dryden_sweep_speed_mps;
   const double x = dt_s_ / tau;
-  const double e = std::exp(-x);
+  const double e = fm::exp(-x);
   // Longitudinal: the Dryden u spectrum is exactly first order, so this
   // discretisation keeps unit variance and e^{-Δt/τ} correlation at any Δt.
   s.x_u = e * s.x_u + std::sqrt(1.0 - e * e) * n01(s.engine);
   // Lateral: (1 + √3 τs)/(1 + τs)² as √3/(1+τs) + (1−√3)/(1+τs)², a cascade
   // z1 = 1/(1+τs)·ξ, z2 = 1/(1+τs)·z1, discretised exactly. States are kept in
   // units where τ = 1 (time measured in τ), so the output variance is 1.
-  const double ex2 = std::exp(-2.0 * x);
+  const double ex2 = fm::exp(-2.0 * x);
   const double q11 = 0.5 * (1.0 - ex2);
   const double q12 = 0.25 * (1.0 - ex2 * (1.0 + 2.0 * x));
   const double q22 = 0.125 * (2.0 - ex2 * (2.0 + 4.0 * x + 4.0 * x * x));
