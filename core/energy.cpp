@@ -139,19 +139,20 @@ double plan_distance_to_go_m(const EnergyPlan& plan, Phase ph, const Vec2& p_m, 
 
 Vec2 loiter_direction(const Vec2& p_m, const Vec2& centre_m, double radius_m, bool counterclockwise) {
   const Vec2 rel = p_m - centre_m;
-  const double d = rel.norm();
-  if (d < 1e-9) return Vec2(1.0, 0.0);
-  const Vec2 r = rel / d;
-  const Vec2 t = counterclockwise ? Vec2(-r.y(), r.x()) : Vec2(r.y(), -r.x());
-  const Vec2 v = -(d * d - radius_m * radius_m) * r + 2.0 * d * radius_m * t;
-  return v.normalized();
+  const double d2 = rel.squaredNorm();
+  if (d2 < 1e-18) return Vec2(1.0, 0.0);
+  const double d = std::sqrt(d2), r2 = radius_m * radius_m;
+  // v = −(d² − R²) r̂ + 2 d R t̂ with r̂ ⟂ t̂ unit has |v| = d² + R²: normalising
+  // needs no second root. Here r̂ = rel/d and t̂ = perp/d.
+  const Vec2 perp = counterclockwise ? Vec2(-rel.y(), rel.x()) : Vec2(rel.y(), -rel.x());
+  return ((r2 - d2) * rel + (2.0 * d * radius_m) * perp) * (1.0 / (d * (d2 + r2)));
 }
 
 double glide_slope_command_tan(double height_m, double distance_to_go_m, double ground_speed_mps,
                                double horizontal_airspeed_mps) {
   const double s = std::max(distance_to_go_m, 1.0);
-  const double ratio = std::max(ground_speed_mps, 0.1) / std::max(horizontal_airspeed_mps, 0.1);
-  return -std::max(height_m, 0.0) / s * ratio;
+  // −h/s · (ground speed / horizontal airspeed), as one division.
+  return -(std::max(height_m, 0.0) * std::max(ground_speed_mps, 0.1)) / (s * std::max(horizontal_airspeed_mps, 0.1));
 }
 
 double glide_slope_command_rad(double height_m, double distance_to_go_m, double ground_speed_mps,

@@ -64,7 +64,7 @@ Vec2 velocity_term_mps2(double lambda_s, double eta_s, const Vec2& v_i_mps,
 }
 
 double repulsion_weight(double distance_m) {
-  return 200.0 * fm::exp(-1.5 * distance_m / 13.5);
+  return 200.0 * fm::exp(distance_m * (-1.5 / 13.5));
 }
 
 Vec2 repulsion_sum_m(const Vec2* rel_m, int n_rel) {
@@ -79,11 +79,15 @@ Vec2 obstacle_term_mps2(double k_v_s, double rho0, const Vec2& svv_mps, const Ve
 
 Vec2 follower_command_mps2(const FormationParams& f, const FollowerInputs& in) {
   const double a = in.avoidance_weight;
-  const double sep = std::clamp((in.nearest_m - f.separation_zero_m) / (f.separation_full_m - f.separation_zero_m), 0.0, 1.0);
+  // Clear of everyone (the usual case) needs no division.
+  const double sep = in.nearest_m >= f.separation_full_m ? 1.0
+                     : in.nearest_m <= f.separation_zero_m
+                         ? 0.0
+                         : (in.nearest_m - f.separation_zero_m) / (f.separation_full_m - f.separation_zero_m);
   const double keep = (1.0 - a) * sep;  // how much formation keeping is allowed now
   Vec2 u_form = -f.k_position_s2 * in.consensus_error_m;
-  const double un = u_form.norm();
-  if (un > f.max_formation_accel_mps2) u_form *= f.max_formation_accel_mps2 / un;
+  const double un2 = u_form.squaredNorm();
+  if (un2 > f.max_formation_accel_mps2 * f.max_formation_accel_mps2) u_form *= f.max_formation_accel_mps2 / std::sqrt(un2);
   const Vec2 v_ref = (1.0 - a) * in.v_d_mps + a * in.v_svv_mps;
   const Vec2 u_vel = velocity_term_mps2(f.lambda_s, keep * f.eta_s, in.v_mps, in.consensus_velocity_mps, v_ref,
                                         (1.0 - a) * in.v_d_dot_mps2);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "core/formation.hpp"
 #include "core/terrain.hpp"
@@ -61,6 +62,7 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
   const double h0 = terrain.base_m;
   const Graph graph = Graph::build(n, F.edges);
   const ObstacleFinder obstacles(terrain);
+  const TerrainBound terrain_bound(terrain);
   const double tan_plan = -1.0 / sc.energy.planning_glide_ratio;
   const double cos_plan = 1.0 / std::sqrt(1.0 + tan_plan * tan_plan);
   const double obstacle_reach_m = sc.svv.buffer_m;
@@ -70,7 +72,10 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
   std::vector<char> airborne(n, 1);
   std::vector<Vec2> x(n), v(n), wind(n), wind_est(n), gust(n), aim(n), land_off(n), u(n);
   std::vector<Vec3> va(n);  // air velocity (Eq. 1 without wind), refreshed after each actuation
-  std::vector<double> vz(n), height_agl(n), avoid_w(n), nearest(n), terrain_now(n);
+  std::vector<double> va_h(n);  // its horizontal magnitude V cos γ [m/s]
+  // nearest_sq: squared predicted closest approach to anyone [m²]; distances are
+  // compared squared throughout, as square roots were the step's bottleneck.
+  std::vector<double> vz(n), height_agl(n), avoid_w(n), nearest_sq(n), terrain_now(n);
   std::vector<Obstacle> obs_buf(static_cast<std::size_t>(n) * std::max(n_peaks, 1));
   std::vector<int> n_obs(n);
   std::vector<SvvField> field(n);
@@ -95,7 +100,7 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
     st[i].heading_rad = rs.heading_rad;
     st[i].gamma_rad = rs.gamma_rad;
     st[i].airspeed_mps = rs.airspeed_mps;
-    va[i] = air_velocity_mps(st[i]);
+    va[i] = air_velocity_mps(st[i], va_h[i]);
     land_off[i] = F.landing_offsets_m[i];
     aim[i] = sc.target_m.head<2>() + land_off[i];
   }
@@ -114,6 +119,11 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
   Vec2 v_d_prev = Vec2::Zero();
   Vec2 v_d_dir(1.0, 0.0);  // unit direction of v_d
   const double cos_ref_step = std::cos(F.ref_turn_rate_rad_s * dt), sin_ref_step = std::sin(F.ref_turn_rate_rad_s * dt);
+  const double cut_sq = F.repulsion_cutoff_m * F.repulsion_cutoff_m;
+  const double look_sq = F.separation_lookahead_s * F.separation_lookahead_s;
+  const double collision_sq = sc.collision_distance_m * sc.collision_distance_m;
+  const double near_miss_sq = sc.near_miss_distance_m * sc.near_miss_distance_m;
+  double min_separation_sq = std::numeric_limits<double>::infinity();
   bool have_v_d_prev = false;
   double formation_sq_sum = 0.0;
   std::int64_t formation_count = 0;
@@ -156,13 +166,15 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
     if (leader_up && sc.energy.mode == EnergyMode::loiter_final) {
       const bool ccw = sc.energy.loiter_counterclockwise;
       if (leader_phase == Phase::approach || leader_phase == Phase::loiter) {
-        if ((x[0] - plan.loiter_centre_m).norm() < sc.energy.loiter_radius_m + 50.0) leader_phase = Phase::loiter;
+        const double loiter_reach_m = sc.energy.loiter_radius_m + 50.0;
+        if ((x[0] - plan.loiter_centre_m).squaredNorm() < loiter_reach_m * loiter_reach_m) leader_phase = Phase::loiter;
         const double s_path = plan_distance_to_go_m(plan, Phase::downwind, x[0], ccw);
         if (h_lead <= s_path / sc.energy.planning_glide_ratio) leader_phase = Phase::downwind;
       }
       if (leader_phase == Phase::downwind) {
         const Vec2 rel = x[0] - plan.turn_entry_m;
-        if (rel.norm() < plan.turn_radius_m || rel.dot(-plan.final_dir) > 0.0) leader_phase = Phase::final_turn;
+        if (rel.squaredNorm() < plan.turn_radius_m * plan.turn_radius_m || rel.dot(-plan.final_dir) > 0.0)
+          leader_phase = Phase::final_turn;
       }
       if (leader_phase == Phase::final_turn) {
         // Final once past the centre on the FTP side and heading within 45° of final.
@@ -212,10 +224,11 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
       // (a 180° reversal at the final turn point otherwise leaves each
       // parafoil to pick its own side). An exact reversal turns in the loiter sense.
       const Vec2 tot = field[0].total();
+      const double tot_norm = tot.norm();
       if (!have_v_d_prev) {
-        v_d_dir = tot.norm() > 1e-9 ? Vec2(tot.normalized()) : Vec2(std::cos(st[0].heading_rad), std::sin(st[0].heading_rad));
-      } else if (tot.norm() > 1e-9) {
-        const Vec2 want = tot.normalized();
+        v_d_dir = tot_norm > 1e-9 ? Vec2(tot / tot_norm) : Vec2(std::cos(st[0].heading_rad), std::sin(st[0].heading_rad));
+      } else if (tot_norm > 1e-9) {
+        const Vec2 want = tot / tot_norm;
         if (v_d_dir.dot(want) >= cos_ref_step) {
           v_d_dir = want;  // within one step's turn
         } else {
@@ -241,35 +254,44 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
 
     // ---- separation: P_ik at the predicted closest approach ----------------
     std::fill(rep.begin(), rep.end(), Vec2::Zero());
-    std::fill(nearest.begin(), nearest.end(), 1e30);
+    std::fill(nearest_sq.begin(), nearest_sq.end(), 1e60);
     for (int i = 0; i < n; ++i) {
       if (!airborne[i]) continue;
       for (int j = i + 1; j < n; ++j) {
         if (!airborne[j]) continue;
         const Vec3 dp = st[i].p_m - st[j].p_m;
         const Vec3 dv(v[i].x() - v[j].x(), v[i].y() - v[j].y(), vz[i] - vz[j]);
-        const double d_now = dp.norm();
-        if (d_now > F.repulsion_cutoff_m + dv.norm() * F.separation_lookahead_s) continue;
-        const double dv2 = dv.squaredNorm();
+        const double dp2 = dp.squaredNorm(), dv2 = dv.squaredNorm();
+        // Out of reach within the look-ahead, |dp| > c + |dv|·T, squared twice
+        // (both sides are non-negative) so that no root is taken.
+        const double excess = dp2 - cut_sq - dv2 * look_sq;
+        if (excess > 0.0 && excess * excess > 4.0 * cut_sq * look_sq * dv2) continue;
         const double tstar = dv2 > 1e-12 ? std::clamp(-dp.dot(dv) / dv2, 0.0, F.separation_lookahead_s) : 0.0;
         const Vec3 dstar = dp + dv * tstar;
-        const double d = dstar.norm();
-        nearest[i] = std::min(nearest[i], d);
-        nearest[j] = std::min(nearest[j], d);
-        if (d > F.repulsion_cutoff_m) continue;
+        const double d2 = dstar.squaredNorm();
+        nearest_sq[i] = std::min(nearest_sq[i], d2);
+        nearest_sq[j] = std::min(nearest_sq[j], d2);
+        if (d2 > cut_sq) continue;
+        const double d = std::sqrt(d2);
         Vec2 hdir = dstar.head<2>();
-        if (hdir.norm() < 0.5) hdir = dp.head<2>();
-        if (hdir.norm() < 0.5) hdir = Vec2(-dv.y(), dv.x());
-        if (hdir.norm() < 1e-6) hdir = Vec2(1.0, 0.0);  // stacked and still: a fixed choice
-        const Vec2 w = (repulsion_weight(d) * d) * hdir.normalized();  // P_ik (x_i − x_k), Eq. 22–23
+        if (hdir.squaredNorm() < 0.25) hdir = dp.head<2>();
+        if (hdir.squaredNorm() < 0.25) hdir = Vec2(-dv.y(), dv.x());
+        double h2 = hdir.squaredNorm();
+        if (h2 < 1e-12) {  // stacked and still: a fixed choice
+          hdir = Vec2(1.0, 0.0);
+          h2 = 1.0;
+        }
+        const Vec2 w = (repulsion_weight(d) * d / std::sqrt(h2)) * hdir;  // P_ik (x_i − x_k), Eq. 22–23
         rep[i] += w;
         rep[j] -= w;
       }
     }
 
     // ---- control: Eq. 18 with limits and priorities (docs/model.md) --------
+    const double gs_lead = v[0].norm();
+    const double inv_gs_lead = 1.0 / std::max(gs_lead, 0.5);
     const double s_lead_ground = [&] {
-      const double gs = v[0].norm(), vh = va[0].head<2>().norm();
+      const double gs = gs_lead, vh = va_h[0];
       switch (leader_phase) {
         case Phase::approach:
         case Phase::loiter: return std::max(h_lead, 0.0) * sc.energy.planning_glide_ratio * gs / std::max(vh, 0.1);
@@ -284,7 +306,9 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
       const VehicleParams& vp = in.vehicles[i];
       const Vec2 V_i = field[i].total();
       const double a = avoid_w[i];
-      const Vec2 dir_i = V_i.norm() > 1e-9 ? Vec2(V_i.normalized()) : Vec2(std::cos(st[i].heading_rad), std::sin(st[i].heading_rad));
+      const double V_i_sq = V_i.squaredNorm();
+      const Vec2 dir_i = V_i_sq > 1e-18 ? Vec2(V_i * (1.0 / std::sqrt(V_i_sq)))
+                                        : Vec2(std::cos(st[i].heading_rad), std::sin(st[i].heading_rad));
       const Vec2 v_svv = dir_i * ground_speed_along(dir_i, vp.trim_airspeed_mps * cos_plan, wind_est[i]);
       const Vec2 u_obs = obstacle_term_mps2(a * F.k_v_s, F.rho0, V_i, rep[i]);
       double slot_err = 0.0;
@@ -301,16 +325,16 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
         fi.v_svv_mps = v_svv;
         fi.repulsion_sum_m = rep[i];
         fi.avoidance_weight = a;
-        fi.nearest_m = nearest[i];
+        fi.nearest_m = std::sqrt(nearest_sq[i]);
         u[i] = follower_command_mps2(F, fi);
-        slot_err = (x[i] - x[0] - F.offsets_m[i]).norm();
+        if (observer) slot_err = (x[i] - x[0] - F.offsets_m[i]).norm();
       } else {
         u[i] = velocity_term_mps2(F.lambda_s, 0.0, v[i], Vec2::Zero(), v_svv, Vec2::Zero()) + u_obs;
       }
 
       // Vertical channel: each parafoil's own glide slope to its own aim.
       const double h_i = st[i].p_m.z() - aim_z;
-      const double gs = v[i].norm(), vh = va[i].head<2>().norm();
+      const double gs = i == 0 ? gs_lead : v[i].norm(), vh = va_h[i];
       double tan_gamma_cmd;
       if (i == 0 && (leader_phase == Phase::approach || leader_phase == Phase::loiter)) {
         tan_gamma_cmd = tan_plan;
@@ -320,7 +344,7 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
       } else {
         // Land when the leader lands: the leader's time to go, flown at this
         // parafoil's own ground speed, is its distance to go.
-        tan_gamma_cmd = glide_slope_command_tan(h_i, s_lead_ground * gs / std::max(v[0].norm(), 0.5), gs, vh);
+        tan_gamma_cmd = glide_slope_command_tan(h_i, s_lead_ground * gs * inv_gs_lead, gs, vh);
       }
 
       if (observer) {
@@ -340,7 +364,7 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
       // ---- actuate -----------------------------------------------------------
       const VehicleCommand cmd = command_from_accel(limits[i], v[i], u[i], vp.response_time_s, wind_est[i], tan_gamma_cmd, st[i].heading_rad);
       actuate(limits[i], cmd, dt, st[i]);
-      va[i] = air_velocity_mps(st[i]);
+      va[i] = air_velocity_mps(st[i], va_h[i]);
       // tan(bank) = V φ̇ / g is monotonic in V|φ̇|: keep its maximum, take atan once at the end.
       max_turn_accel = std::max(max_turn_accel, std::abs(st[i].turn_rate_rad_s) * st[i].airspeed_mps);
     }
@@ -372,13 +396,15 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
         continue;
       }
       const Vec3& p = st[i].p_m;
-      // Skip the terrain when it cannot matter: above the bound there is no
-      // touchdown, and no new minimum clearance over a mountain.
-      const double h_bound = terrain_upper_bound_m(terrain, p.x(), p.y());
-      if (p.z() > h_bound &&
-          (h_bound - h0 <= terrain.strike_height_m ||
-           (!std::isnan(r.min_terrain_clearance_m) && p.z() - h_bound >= r.min_terrain_clearance_m)))
-        continue;
+      // Skip the terrain when it cannot matter: with the terrain's upper bound
+      // below the parafoil there is no touchdown, and with it also below the
+      // strike height or further below than the smallest clearance so far, no
+      // new minimum clearance over a mountain.
+      const double rise = p.z() - h0;
+      const double level = std::isnan(r.min_terrain_clearance_m)
+                               ? terrain.strike_height_m
+                               : std::max(terrain.strike_height_m, rise - r.min_terrain_clearance_m);
+      if (terrain_bound.below(p.x(), p.y(), std::min(rise, level))) continue;
       const double h_new = terrain_height_m(terrain, p.x(), p.y());
       if (h_new - h0 > terrain.strike_height_m) {
         const double clr = std::max(0.0, p.z() - h_new);
@@ -430,14 +456,15 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
       if (!airborne[i]) continue;
       for (int j = i + 1; j < n; ++j) {
         if (!airborne[j]) continue;
-        const double d = (st[i].p_m - st[j].p_m).norm();
-        if (std::isnan(r.min_separation_m) || d < r.min_separation_m) {
-          r.min_separation_m = d;
+        const double d2 = (st[i].p_m - st[j].p_m).squaredNorm();
+        if (d2 < min_separation_sq) {
+          min_separation_sq = d2;
+          r.min_separation_m = std::sqrt(d2);
           r.min_separation_pair = {i, j};
           r.min_separation_time_s = t + dt;
         }
         const std::size_t ij = static_cast<std::size_t>(i) * n + j;
-        const bool coll = d < sc.collision_distance_m, near = d < sc.near_miss_distance_m;
+        const bool coll = d2 < collision_sq, near = d2 < near_miss_sq;
         if (coll && !in_collision[ij]) ++r.collision_events;
         if (near && !in_near[ij]) ++r.near_miss_events;
         in_collision[ij] = coll;

@@ -8,7 +8,7 @@ Vec2 traction_mps(const SvvParams& svv, const Vec2& p_m, const Vec2& aim_m) {
   const Vec2 to_aim = aim_m - p_m;
   const double d = to_aim.norm();
   if (d < 1e-9) return Vec2::Zero();
-  return svv.omega_mps * to_aim / d;
+  return to_aim * (svv.omega_mps / d);
 }
 
 double avoidance_strength_mps(const SvvParams& svv, double distance_m, double radius_m) {
@@ -41,6 +41,7 @@ SvvField svv_field(const SvvParams& svv, const Vec2& v_t, const Obstacle* obs, i
                    unsigned char* peak_active) {
   SvvField f;
   f.v_t = v_t;
+  if (n_obs == 0) return f;  // the usual case: no direction needed
   const double vt_norm = v_t.norm();
   const Vec2 r_t = vt_norm > 0.0 ? Vec2(v_t / vt_norm) : Vec2::Zero();
   for (int k = 0; k < n_obs; ++k) {

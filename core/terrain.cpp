@@ -29,6 +29,24 @@ double terrain_upper_bound_m(const TerrainParams& terrain, double x_m, double y_
   return h;
 }
 
+TerrainBound::TerrainBound(const TerrainParams& terrain) {
+  for (const Peak& pk : terrain.peaks)
+    terms_.push_back({pk.x_m, pk.y_m, 1.0 / pk.xs_m, 1.0 / pk.ys_m, std::max(0.0, pk.height_m)});
+}
+
+bool TerrainBound::below(double x_m, double y_m, double rise_m) const {
+  double num = 0.0, den = 1.0;  // Σ h_i / P_i = num / den
+  for (const Term& t : terms_) {
+    const double u = (x_m - t.x_m) * t.inv_xs;
+    const double v = (y_m - t.y_m) * t.inv_ys;
+    const double q = u * u + v * v;
+    const double p = std::min(1.0 + q * (1.0 + q * (0.5 + q * (1.0 / 6.0))), 1e6);
+    num = num * p + t.height_m * den;
+    den *= p;
+  }
+  return num < rise_m * den;  // false for NaN or overflow
+}
+
 double widest_obstacle_radius_m(const TerrainParams& terrain, const Peak& peak) {
   if (terrain.obstacle_model == ObstacleModel::cylinder) return peak.cylinder_radius_m;
   return std::sqrt(peak.xs_m * peak.ys_m) * std::sqrt(std::log(1.0 / terrain.foot_fraction));
@@ -46,6 +64,8 @@ double obstacle_radius_m(const TerrainParams& terrain, const Peak& peak, double 
 ObstacleFinder::ObstacleFinder(const TerrainParams& terrain) : terrain_(terrain) {
   for (const Peak& pk : terrain.peaks) {
     scale_m_.push_back(std::sqrt(pk.xs_m * pk.ys_m));
+    inv_xs_.push_back(1.0 / pk.xs_m);
+    inv_ys_.push_back(1.0 / pk.ys_m);
     widest_m_.push_back(widest_obstacle_radius_m(terrain, pk));
   }
 }
@@ -57,10 +77,12 @@ int ObstacleFinder::find(const Vec2& p_m, double z_m, double reach_m, Obstacle* 
     const Peak& pk = terrain_.peaks[k];
     if (level >= pk.height_m) continue;  // flying above this peak's top plus c
     const double s = scale_m_[k];
-    const double u = (p_m.x() - pk.x_m) / pk.xs_m;
-    const double v = (p_m.y() - pk.y_m) / pk.ys_m;
-    const double d = s * std::sqrt(u * u + v * v);
-    if (d > widest_m_[k] + reach_m) continue;  // out of range whatever the altitude: no log
+    const double u = (p_m.x() - pk.x_m) * inv_xs_[k];
+    const double v = (p_m.y() - pk.y_m) * inv_ys_[k];
+    const double q = u * u + v * v;
+    const double far_m = widest_m_[k] + reach_m;
+    if (s * s * q > far_m * far_m) continue;  // out of range whatever the altitude: no sqrt, no log
+    const double d = s * std::sqrt(q);
     const double r = obstacle_radius_m(terrain_, pk, z_m);
     if (d > r + reach_m) continue;
     Obstacle& ob = out[n++];
@@ -68,7 +90,7 @@ int ObstacleFinder::find(const Vec2& p_m, double z_m, double reach_m, Obstacle* 
     ob.radius_m = r;
     ob.distance_m = d;
     // Outward normal of the elliptic contour: the gradient of u² + v².
-    Vec2 g(u / pk.xs_m, v / pk.ys_m);
+    Vec2 g(u * inv_xs_[k], v * inv_ys_[k]);
     const double gn = g.norm();
     ob.away = gn > 0.0 ? Vec2(g / gn) : Vec2(1.0, 0.0);  // exactly on the centre: a fixed choice
   }

@@ -21,6 +21,26 @@ double widest_obstacle_radius_m(const TerrainParams& terrain, const Peak& peak);
 /// terrain evaluations that cannot matter.
 double terrain_upper_bound_m(const TerrainParams& terrain, double x_m, double y_m);
 
+/// terrain_upper_bound_m as a test, without a division: the step loop asks,
+/// once per parafoil-step, whether the terrain under (x, y) provably stays
+/// below a height, and the division unit was its bottleneck. The per-peak
+/// terms h_i / P_i are summed as one fraction N / D and compared as N < t·D.
+/// Each P_i is capped at 1e6 (which only raises the bound), so D stays finite
+/// for up to 50 peaks; beyond that an overflow makes the test answer false,
+/// the safe answer. Holds a reference to `terrain`, which must outlive it.
+class TerrainBound {
+ public:
+  explicit TerrainBound(const TerrainParams& terrain);
+  /// True only if terrain_upper_bound_m(x, y) − h0 < rise_m [m above the base].
+  bool below(double x_m, double y_m, double rise_m) const;
+
+ private:
+  struct Term {
+    double x_m, y_m, inv_xs, inv_ys, height_m;  ///< centre, 1/σ, max(h_i, 0)
+  };
+  std::vector<Term> terms_;
+};
+
 /// One SVV obstacle as seen from a horizontal position at one altitude.
 struct Obstacle {
   int peak = -1;           ///< index into TerrainParams::peaks
@@ -48,8 +68,9 @@ class ObstacleFinder {
 
  private:
   const TerrainParams& terrain_;
-  std::vector<double> scale_m_;   ///< s_i = sqrt(xs·ys)
-  std::vector<double> widest_m_;  ///< the foot contour (or the cylinder)
+  std::vector<double> scale_m_;       ///< s_i = sqrt(xs·ys)
+  std::vector<double> inv_xs_, inv_ys_;  ///< 1/σ [1/m], so that the step loop multiplies
+  std::vector<double> widest_m_;      ///< the foot contour (or the cylinder)
 };
 
 }  // namespace pfmc

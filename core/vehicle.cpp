@@ -24,7 +24,8 @@ VehicleLimits::VehicleLimits(const VehicleParams& vp)
       gamma_shallow_rad(vp.gamma_shallow_rad()),
       tan_gamma_steep(-1.0 / vp.steep_glide_ratio),
       tan_gamma_shallow(-1.0 / vp.shallow_glide_ratio),
-      max_turn_accel_mps2(kGravity_mps2 * std::tan(vp.max_bank_rad)) {}
+      max_turn_accel_mps2(kGravity_mps2 * std::tan(vp.max_bank_rad)),
+      inv_response_time_s(1.0 / std::max(vp.response_time_s, 1e-9)) {}
 
 VehicleCommand command_from_accel(const VehicleLimits& lim, const Vec2& v_ground_mps, const Vec2& u_mps2,
                                   double dt_s, const Vec2& wind_est_mps, double tan_gamma_cmd,
@@ -58,11 +59,16 @@ double turn_rate_limit_rad_s(const VehicleParams& vp, double airspeed_mps) {
 void actuate(const VehicleLimits& lim, const VehicleCommand& cmd, double dt_s, VehicleState& s) {
   const VehicleParams& vp = *lim.params;
   // First-order response, capped by Eq. 7–8. With Δt ≥ τ the command is reached in one step.
-  const double lag = std::min(1.0, dt_s / std::max(vp.response_time_s, 1e-9));
-  const double max_rate = std::min(vp.max_turn_rate_rad_s, lim.max_turn_accel_mps2 / std::max(s.airspeed_mps, 1e-3));
-  const double dphi = std::clamp(wrap_angle_rad(cmd.heading_rad - s.heading_rad) * lag, -max_rate * dt_s, max_rate * dt_s);
-  s.heading_rad = wrap_angle_rad(s.heading_rad + dphi);
-  s.turn_rate_rad_s = dphi / dt_s;
+  // Written as rates so that the usual case (Δt < τ, turn-rate rather than bank limited)
+  // needs no division: the divider was the step loop's bottleneck.
+  const double lag = std::min(1.0, dt_s * lim.inv_response_time_s);
+  const double gain_per_s = lag < 1.0 ? lim.inv_response_time_s : 1.0 / dt_s;  // lag / Δt
+  const double v = std::max(s.airspeed_mps, 1e-3);
+  const double max_rate = lim.max_turn_accel_mps2 < vp.max_turn_rate_rad_s * v ? lim.max_turn_accel_mps2 / v
+                                                                              : vp.max_turn_rate_rad_s;
+  const double rate = std::clamp(wrap_angle_rad(cmd.heading_rad - s.heading_rad) * gain_per_s, -max_rate, max_rate);
+  s.heading_rad = wrap_angle_rad(s.heading_rad + rate * dt_s);
+  s.turn_rate_rad_s = rate;
 
   const double gl = vp.max_gamma_rate_rad_s * dt_s;
   s.gamma_rad += std::clamp((cmd.gamma_rad - s.gamma_rad) * lag, -gl, gl);
@@ -80,6 +86,14 @@ Vec3 air_velocity_mps(const VehicleState& s) {
   fm::sincos(s.heading_rad, sh, ch);
   const double vh = s.airspeed_mps * cg;
   return Vec3(vh * ch, vh * sh, s.airspeed_mps * sg);
+}
+
+Vec3 air_velocity_mps(const VehicleState& s, double& horizontal_mps) {
+  double sg, cg, sh, ch;
+  fm::sincos(s.gamma_rad, sg, cg);
+  fm::sincos(s.heading_rad, sh, ch);
+  horizontal_mps = s.airspeed_mps * cg;
+  return Vec3(horizontal_mps * ch, horizontal_mps * sh, s.airspeed_mps * sg);
 }
 
 Vec3 kinematics_mps(const VehicleState& s, const Vec3& wind_mps) { return air_velocity_mps(s) + wind_mps; }

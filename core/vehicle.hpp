@@ -35,6 +35,7 @@ struct VehicleLimits {
   double gamma_steep_rad, gamma_shallow_rad;   ///< flight-path range
   double tan_gamma_steep, tan_gamma_shallow;   ///< the same as slopes (negative)
   double max_turn_accel_mps2;                  ///< g tan(bank_max): V φ̇ may not exceed it
+  double inv_response_time_s;                  ///< 1/τ [1/s], so that actuate() multiplies
 };
 
 /// Steps 1–3 of DESIGN §3. v⁺ = v + u·T, a⁺ = v⁺ − ŵ (horizontal), with T
@@ -70,6 +71,9 @@ Vec3 kinematics_mps(const VehicleState& s, const Vec3& wind_mps);
 
 /// The air-relative part of Eq. 1, (V cos γ cos φ, V cos γ sin φ, V sin γ) [m/s].
 Vec3 air_velocity_mps(const VehicleState& s);
+
+/// The same, also giving its horizontal magnitude V cos γ [m/s] (no square root needed).
+Vec3 air_velocity_mps(const VehicleState& s, double& horizontal_mps);
 
 /// Eq. 4: bank angle that flies the lateral part of u at course χ,
 /// tan μ = (−u_x sin χ + u_y cos χ) / g [rad].
