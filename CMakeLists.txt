@@ -24,6 +24,12 @@ if(PFMC_BUILD_BENCH)
   find_package(benchmark REQUIRED)
 endif()
 
+# -fno-math-errno lets sqrt compile to the bare instruction (nothing in pfmc
+# reads errno); it changes no result. Link-time optimisation was measured too
+# and left out: 3 % fewer instructions in the step loop, no time difference
+# above the noise, and every test executable's link repeats it.
+add_compile_options(-fno-math-errno)
+
 # Warnings for our own targets only.
 add_library(pfmc_warnings INTERFACE)
 target_compile_options(pfmc_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)

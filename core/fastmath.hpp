@@ -70,6 +70,11 @@ inline void sincos(double x, double& s, double& c) {
   // π/2 in three 33-bit parts (fdlibm e_rem_pio2.c): k·part is exact for |k| < 2^20.
   constexpr double kPio2_1 = 1.57079632673412561417e+00, kPio2_2 = 6.07710050630396597660e-11,
                    kPio2_3 = 2.02226624871116645580e-21;
+  if (std::fabs(x) <= 0.78539816339744830962) {  // |x| ≤ π/4 (every flight-path angle): no reduction
+    s = detail::kernel_sin(x);
+    c = detail::kernel_cos(x);
+    return;
+  }
   if (!(std::fabs(x) < 1.6e6)) {  // also NaN and ±inf
     s = std::sin(x);
     c = std::cos(x);

@@ -47,8 +47,11 @@ double ground_speed_along(const Vec2& d, double va_mps, const Vec2& w_mps) {
 }
 
 bool finite(const VehicleState& s) {
-  return std::isfinite(s.p_m.x()) && std::isfinite(s.p_m.y()) && std::isfinite(s.p_m.z()) &&
-         std::isfinite(s.heading_rad) && std::isfinite(s.gamma_rad) && std::isfinite(s.airspeed_mps);
+  // One test for six numbers: a NaN or infinity anywhere makes the sum's
+  // difference with itself NaN. (A finite sum that overflows counts as a
+  // failure too, which a state of ~1e308 is.)
+  const double sum = s.p_m.x() + s.p_m.y() + s.p_m.z() + s.heading_rad + s.gamma_rad + s.airspeed_mps;
+  return sum - sum == 0.0;
 }
 
 }  // namespace
@@ -188,6 +191,12 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
     auto guide = [&](int i, const Vec2& v_t) {
       Obstacle* ob = obs_buf.data() + static_cast<std::size_t>(i) * std::max(n_peaks, 1);
       n_obs[i] = obstacles.find(x[i], st[i].p_m.z(), obstacle_reach_m, ob);
+      if (n_obs[i] == 0) {  // the usual case: traction alone
+        field[i] = SvvField{};
+        field[i].v_t = v_t;
+        avoid_w[i] = 0.0;
+        return;
+      }
       std::fill(peak_active.begin(), peak_active.end(), 0);
       field[i] = svv_field(sc.svv, v_t, ob, n_obs[i], peak_active.data());
       for (int p = 0; p < n_peaks; ++p) r.avoidance_steps_per_peak[p] += peak_active[p];

@@ -271,3 +271,44 @@ TEST(Terrain, CheapUpperBoundIsAboveTheHeightEverywhere_Eq9) {
     for (double y = -1500.0; y <= 1500.0; y += 41.0)
       ASSERT_GE(pfmc::terrain_upper_bound_m(t, x, y), pfmc::terrain_height_m(t, x, y)) << x << ", " << y;
 }
+
+TEST(Terrain, DivisionFreeBoundTestAgreesWithTheBound_Eq9) {
+  pfmc::TerrainParams t;
+  t.base_m = 10.0;
+  t.peaks = {{0.0, 0.0, 900.0, 180.0, 120.0, 0.0}, {400.0, 100.0, 500.0, 100.0, 100.0, 0.0},
+             {-700.0, 300.0, -50.0, 150.0, 150.0, 0.0}};  // a negative peak (a hollow) only raises the bound by 0
+  const pfmc::TerrainBound bound(t);
+  // Hand value at the first centre (the same as CheapUpperBoundIsAboveTheHeightEverywhere):
+  // bound − h0 = 900 + 500/981.33… = 900.50951…, plus the hollow's P ≈ 1 + q + … with h⁺ = 0.
+  EXPECT_TRUE(bound.below(0.0, 0.0, 900.6));
+  EXPECT_FALSE(bound.below(0.0, 0.0, 900.5));
+  int checked = 0;
+  for (double x = -1500.0; x <= 1500.0; x += 37.0) {
+    for (double y = -1500.0; y <= 1500.0; y += 41.0) {
+      const double b = pfmc::terrain_upper_bound_m(t, x, y) - t.base_m;
+      // Away from equality (relative 1e-9) the two forms must give the same answer;
+      // the capped terms (P ≥ 1e6) only ever raise the fraction's bound.
+      for (double f : {0.5, 0.999, 1.001, 2.0}) {
+        const double rise = b * f + 1e-6;
+        if (std::fabs(rise - b) < 1e-9 * b + 1e-3) continue;
+        ASSERT_EQ(bound.below(x, y, rise), b < rise) << x << ", " << y << " f " << f;
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 10000);  // 12 744 of the 24 272 (point, level) pairs are away from equality
+}
+
+TEST(Terrain, DivisionFreeBoundFailsSafeOnOverflow_Eq9) {
+  // 400 peaks far away: each P_i is capped at 1e6, so the common denominator
+  // overflows to infinity. The test must then say "not proven below", never "below".
+  pfmc::TerrainParams t;
+  for (int k = 0; k < 400; ++k) t.peaks.push_back(make_peak(1e6 + 10.0 * k, 0.0, 100.0, 50.0, 50.0));
+  const pfmc::TerrainBound bound(t);
+  EXPECT_FALSE(bound.below(0.0, 0.0, 1e9));
+  // With 40 such peaks the fraction is finite and the answer exact: Σ 100/1e6 = 0.004 m.
+  t.peaks.resize(40);
+  const pfmc::TerrainBound few(t);
+  EXPECT_TRUE(few.below(0.0, 0.0, 0.0041));
+  EXPECT_FALSE(few.below(0.0, 0.0, 0.0039));
+}

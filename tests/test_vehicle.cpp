@@ -262,3 +262,33 @@ TEST(Vehicle, WrapAngle_Eq7) {
   EXPECT_NEAR(pfmc::wrap_angle_rad(7.0), 0.7168146928204138, 1e-12);   // 7 − 2π
   EXPECT_NEAR(pfmc::wrap_angle_rad(-7.0), -0.7168146928204138, 1e-12); // −7 + 2π
 }
+
+TEST(Vehicle, AirVelocityGivesItsHorizontalMagnitude_Eq1) {
+  VehicleState s;
+  s.heading_rad = 2.5;
+  s.gamma_rad = -0.3;
+  s.airspeed_mps = 12.0;
+  double vh = 0.0;
+  const Vec3 va = pfmc::air_velocity_mps(s, vh);
+  EXPECT_NEAR(vh, 12.0 * std::cos(-0.3), 1e-14);  // 11.463612065…
+  EXPECT_NEAR(vh, std::hypot(va.x(), va.y()), 1e-13);
+  const Vec3 plain = pfmc::air_velocity_mps(s);
+  EXPECT_EQ(va, plain);
+}
+
+TEST(Vehicle, StepAtLeastTheResponseTimeReachesTheCommand_Eq7_Eq8) {
+  // Δt = 1.5 s ≥ τ = 1 s: the lag is 1, so a command inside the limits is
+  // reached in one step and φ̇ = Δφ/Δt. Heading 0 → 0.3 needs 0.2 rad/s (< 0.35).
+  const VehicleParams vp = defaults();
+  VehicleState s;
+  s.heading_rad = 0.0;
+  s.gamma_rad = -0.32;
+  s.airspeed_mps = 12.0;
+  pfmc::actuate(vp, VehicleCommand{0.3, -0.32, 12.0}, 1.5, s);
+  EXPECT_NEAR(s.heading_rad, 0.3, 1e-15);
+  EXPECT_NEAR(s.turn_rate_rad_s, 0.2, 1e-15);
+  // A command beyond the limit: 0.3 → −1.0 needs 0.8667 rad/s, capped at 0.35 → Δφ = −0.525.
+  pfmc::actuate(vp, VehicleCommand{-1.0, -0.32, 12.0}, 1.5, s);
+  EXPECT_NEAR(s.heading_rad, 0.3 - 0.525, 1e-12);
+  EXPECT_NEAR(s.turn_rate_rad_s, -0.35, 1e-12);
+}
