@@ -66,6 +66,7 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
   const Graph graph = Graph::build(n, F.edges);
   const ObstacleFinder obstacles(terrain);
   const TerrainBound terrain_bound(terrain);
+  const double terrain_slope = terrain_bound.slope_bound();
   const double tan_plan = -1.0 / sc.energy.planning_glide_ratio;
   const double cos_plan = 1.0 / std::sqrt(1.0 + tan_plan * tan_plan);
   const double obstacle_reach_m = sc.svv.buffer_m;
@@ -76,6 +77,7 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
   std::vector<Vec2> x(n), v(n), wind(n), wind_est(n), gust(n), aim(n), land_off(n), u(n);
   std::vector<Vec3> va(n);  // air velocity (Eq. 1 without wind), refreshed after each actuation
   std::vector<double> va_h(n);  // its horizontal magnitude V cos γ [m/s]
+  std::vector<double> terrain_skip_m(n, -1.0);  // flight the terrain test may still skip, in bound metres
   // nearest_sq: squared predicted closest approach to anyone [m²]; distances are
   // compared squared throughout, as square roots were the step's bottleneck.
   std::vector<double> vz(n), height_agl(n), avoid_w(n), nearest_sq(n), terrain_now(n);
@@ -86,6 +88,9 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
   std::vector<unsigned char> peak_active(std::max(n_peaks, 1));
   std::vector<unsigned char> in_collision(static_cast<std::size_t>(n) * n, 0), in_near(static_cast<std::size_t>(n) * n, 0);
   std::vector<Phase> phase(n);
+  std::vector<double> tan_gamma(n);  // glide-slope command tan γ_cmd
+  std::vector<Vec2> v_svv_buf(n);    // the SVV resultant's direction flown at trim ground speed
+  std::vector<VehicleCommand> cmd(n);
   std::vector<VehicleLimits> limits;
   limits.reserve(n);
   for (int i = 0; i < n; ++i) limits.emplace_back(in.vehicles[i]);
@@ -310,17 +315,21 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
         default: return (x[0] - aim[0]).norm();
       }
     }();
+    // Stage by stage over the parafoils (see actuate below for why).
     for (int i = 0; i < n; ++i) {
       if (!airborne[i]) continue;
-      const VehicleParams& vp = in.vehicles[i];
       const Vec2 V_i = field[i].total();
-      const double a = avoid_w[i];
       const double V_i_sq = V_i.squaredNorm();
       const Vec2 dir_i = V_i_sq > 1e-18 ? Vec2(V_i * (1.0 / std::sqrt(V_i_sq)))
                                         : Vec2(std::cos(st[i].heading_rad), std::sin(st[i].heading_rad));
-      const Vec2 v_svv = dir_i * ground_speed_along(dir_i, vp.trim_airspeed_mps * cos_plan, wind_est[i]);
+      v_svv_buf[i] = dir_i * ground_speed_along(dir_i, in.vehicles[i].trim_airspeed_mps * cos_plan, wind_est[i]);
+    }
+    for (int i = 0; i < n; ++i) {
+      if (!airborne[i]) continue;
+      const Vec2 V_i = field[i].total();
+      const double a = avoid_w[i];
+      const Vec2& v_svv = v_svv_buf[i];
       const Vec2 u_obs = obstacle_term_mps2(a * F.k_v_s, F.rho0, V_i, rep[i]);
-      double slot_err = 0.0;
       if (i == 0) {
         u[i] = velocity_term_mps2(F.lambda_s, 0.0, v[i], Vec2::Zero(), v_d, v_d_dot) + u_obs;
       } else if (leader_up) {
@@ -336,10 +345,12 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
         fi.avoidance_weight = a;
         fi.nearest_m = std::sqrt(nearest_sq[i]);
         u[i] = follower_command_mps2(F, fi);
-        if (observer) slot_err = (x[i] - x[0] - F.offsets_m[i]).norm();
       } else {
         u[i] = velocity_term_mps2(F.lambda_s, 0.0, v[i], Vec2::Zero(), v_svv, Vec2::Zero()) + u_obs;
       }
+    }
+    for (int i = 0; i < n; ++i) {
+      if (!airborne[i]) continue;
 
       // Vertical channel: each parafoil's own glide slope to its own aim.
       const double h_i = st[i].p_m.z() - aim_z;
@@ -364,15 +375,29 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
         smp.terrain_m = terrain_height_m(terrain, x[i].x(), x[i].y());
         smp.wind_mps = wind[i];
         smp.svv = field[i];
-        smp.formation_error_m = slot_err;
+        smp.formation_error_m = i > 0 && leader_up ? (x[i] - x[0] - F.offsets_m[i]).norm() : 0.0;
         smp.bank_rad = bank_from_turn_rate_rad(st[i].turn_rate_rad_s, st[i].airspeed_mps);
         smp.phase = phase[i];
         observer->on_step(smp);
       }
 
-      // ---- actuate -----------------------------------------------------------
-      const VehicleCommand cmd = command_from_accel(limits[i], v[i], u[i], vp.response_time_s, wind_est[i], tan_gamma_cmd, st[i].heading_rad);
-      actuate(limits[i], cmd, dt, st[i]);
+      tan_gamma[i] = tan_gamma_cmd;
+    }
+
+    // ---- actuate -----------------------------------------------------------
+    // Its own loops: each parafoil's command → actuation → air velocity is one
+    // long chain of dependent divisions and polynomials, and stage by stage
+    // the processor overlaps the chains of different parafoils.
+    for (int i = 0; i < n; ++i) {
+      if (!airborne[i]) continue;
+      cmd[i] = command_from_accel(limits[i], v[i], u[i], in.vehicles[i].response_time_s, wind_est[i], tan_gamma[i],
+                                  st[i].heading_rad);
+    }
+    for (int i = 0; i < n; ++i) {
+      if (airborne[i]) actuate(limits[i], cmd[i], dt, st[i]);
+    }
+    for (int i = 0; i < n; ++i) {
+      if (!airborne[i]) continue;
       va[i] = air_velocity_mps(st[i], va_h[i]);
       // tan(bank) = V φ̇ / g is monotonic in V|φ̇|: keep its maximum, take atan once at the end.
       max_turn_accel = std::max(max_turn_accel, std::abs(st[i].turn_rate_rad_s) * st[i].airspeed_mps);
@@ -409,11 +434,23 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
       // below the parafoil there is no touchdown, and with it also below the
       // strike height or further below than the smallest clearance so far, no
       // new minimum clearance over a mountain.
+      // That level only falls as fast as the parafoil descends (the smallest
+      // clearance only shrinks, which raises it), and the bound changes by at
+      // most slope_bound per metre flown, so a margin found once is spent down
+      // step by step before the bound is evaluated again. The 1 µm kept back
+      // covers rounding: every skip is one the bound itself would have made.
+      terrain_skip_m[i] -= terrain_slope * (std::fabs(p.x() - p_old.x()) + std::fabs(p.y() - p_old.y())) +
+                           std::max(0.0, p_old.z() - p.z());
+      if (terrain_skip_m[i] > 0.0) continue;
       const double rise = p.z() - h0;
       const double level = std::isnan(r.min_terrain_clearance_m)
                                ? terrain.strike_height_m
                                : std::max(terrain.strike_height_m, rise - r.min_terrain_clearance_m);
-      if (terrain_bound.below(p.x(), p.y(), std::min(rise, level))) continue;
+      const double margin = terrain_bound.margin_m(p.x(), p.y(), std::min(rise, level));
+      if (margin > 0.0) {
+        terrain_skip_m[i] = margin - 1e-6;
+        continue;
+      }
       const double h_new = terrain_height_m(terrain, p.x(), p.y());
       if (h_new - h0 > terrain.strike_height_m) {
         const double clr = std::max(0.0, p.z() - h_new);

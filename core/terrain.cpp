@@ -30,12 +30,19 @@ double terrain_upper_bound_m(const TerrainParams& terrain, double x_m, double y_
 }
 
 TerrainBound::TerrainBound(const TerrainParams& terrain) {
-  for (const Peak& pk : terrain.peaks)
+  // Each term f = h/P(q) has |∇f| = h P'(q)/P² |∇q| with |∇q| ≤ 2√q/σ_min and
+  // P' = 1 + q + q²/2; max over q ≥ 0 of 2√q P'/P² is 0.848911… (at q ≈ 0.4767,
+  // found on a 1e-5 grid), taken as 0.85. The cap at 1e6 only flattens f.
+  // |Δ|₂ ≤ |Δx| + |Δy| makes it a bound per metre of either norm.
+  for (const Peak& pk : terrain.peaks) {
     terms_.push_back({pk.x_m, pk.y_m, 1.0 / pk.xs_m, 1.0 / pk.ys_m, std::max(0.0, pk.height_m)});
+    slope_bound_ += std::max(0.0, pk.height_m) * 0.85 / std::min(pk.xs_m, pk.ys_m);
+  }
 }
 
-bool TerrainBound::below(double x_m, double y_m, double rise_m) const {
-  double num = 0.0, den = 1.0;  // Σ h_i / P_i = num / den
+void TerrainBound::fraction(double x_m, double y_m, double& num, double& den) const {
+  num = 0.0;  // Σ h_i / P_i = num / den
+  den = 1.0;
   for (const Term& t : terms_) {
     const double u = (x_m - t.x_m) * t.inv_xs;
     const double v = (y_m - t.y_m) * t.inv_ys;
@@ -44,7 +51,18 @@ bool TerrainBound::below(double x_m, double y_m, double rise_m) const {
     num = num * p + t.height_m * den;
     den *= p;
   }
+}
+
+bool TerrainBound::below(double x_m, double y_m, double rise_m) const {
+  double num, den;
+  fraction(x_m, y_m, num, den);
   return num < rise_m * den;  // false for NaN or overflow
+}
+
+double TerrainBound::margin_m(double x_m, double y_m, double rise_m) const {
+  double num, den;
+  fraction(x_m, y_m, num, den);
+  return num < rise_m * den ? rise_m - num / den : -1.0;
 }
 
 double widest_obstacle_radius_m(const TerrainParams& terrain, const Peak& peak) {

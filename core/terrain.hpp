@@ -33,12 +33,20 @@ class TerrainBound {
   explicit TerrainBound(const TerrainParams& terrain);
   /// True only if terrain_upper_bound_m(x, y) − h0 < rise_m [m above the base].
   bool below(double x_m, double y_m, double rise_m) const;
+  /// rise_m − (bound − h0) [m] when below() holds, else a negative number.
+  double margin_m(double x_m, double y_m, double rise_m) const;
+  /// A Lipschitz constant of the bound over horizontal position [m per m of
+  /// |Δx| + |Δy|]: the bound moves by at most this times the distance moved,
+  /// so a margin found once holds until that much has been flown.
+  double slope_bound() const { return slope_bound_; }
 
  private:
   struct Term {
     double x_m, y_m, inv_xs, inv_ys, height_m;  ///< centre, 1/σ, max(h_i, 0)
   };
   std::vector<Term> terms_;
+  double slope_bound_ = 0.0;
+  void fraction(double x_m, double y_m, double& num, double& den) const;
 };
 
 /// One SVV obstacle as seen from a horizontal position at one altitude.
