@@ -24,10 +24,16 @@ if(PFMC_BUILD_BENCH)
   find_package(benchmark REQUIRED)
 endif()
 
-# -fno-math-errno lets sqrt compile to the bare instruction (nothing in pfmc
-# reads errno); it changes no result. Link-time optimisation was measured too
-# and left out: 3 % fewer instructions in the step loop, no time difference
-# above the noise, and every test executable's link repeats it.
+# Link-time optimisation lets the step loop inline across core's files (its
+# helpers are small and called per parafoil-step): 6 % per run, measured with
+# bench/pfmc_bench. -fno-math-errno lets sqrt compile to the bare instruction;
+# nothing in pfmc reads errno. Neither changes a result: there is no FMA
+# contraction (no -march) and no reassociation (no -ffast-math).
+include(CheckIPOSupported)
+check_ipo_supported(RESULT PFMC_IPO_SUPPORTED OUTPUT PFMC_IPO_ERROR)
+if(PFMC_IPO_SUPPORTED AND NOT DEFINED CMAKE_INTERPROCEDURAL_OPTIMIZATION)
+  set(CMAKE_INTERPROCEDURAL_OPTIMIZATION ON)
+endif()
 add_compile_options(-fno-math-errno)
 
 # Warnings for our own targets only.

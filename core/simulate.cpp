@@ -128,6 +128,7 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
   Vec2 v_d_dir(1.0, 0.0);  // unit direction of v_d
   const double cos_ref_step = std::cos(F.ref_turn_rate_rad_s * dt), sin_ref_step = std::sin(F.ref_turn_rate_rad_s * dt);
   const double cut_sq = F.repulsion_cutoff_m * F.repulsion_cutoff_m;
+  const double sep_full_sq = F.separation_full_m * F.separation_full_m;
   const double look_sq = F.separation_lookahead_s * F.separation_lookahead_s;
   const double collision_sq = sc.collision_distance_m * sc.collision_distance_m;
   const double near_miss_sq = sc.near_miss_distance_m * sc.near_miss_distance_m;
@@ -343,7 +344,8 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
         fi.v_svv_mps = v_svv;
         fi.repulsion_sum_m = rep[i];
         fi.avoidance_weight = a;
-        fi.nearest_m = std::sqrt(nearest_sq[i]);
+        // Only distances below separation_full_m matter to Eq. 18's priorities.
+        fi.nearest_m = nearest_sq[i] < sep_full_sq ? std::sqrt(nearest_sq[i]) : F.separation_full_m;
         u[i] = follower_command_mps2(F, fi);
       } else {
         u[i] = velocity_term_mps2(F.lambda_s, 0.0, v[i], Vec2::Zero(), v_svv, Vec2::Zero()) + u_obs;

@@ -33,14 +33,14 @@ VehicleCommand command_from_accel(const VehicleLimits& lim, const Vec2& v_ground
   const VehicleParams& vp = *lim.params;
   const Vec2 v_plus = v_ground_mps + u_mps2 * dt_s;
   const Vec2 a_plus = v_plus - wind_est_mps;
-  const double a_h = a_plus.norm();
+  const double a_h2 = a_plus.squaredNorm();
   VehicleCommand c;
   // A zero air-velocity command has no direction: hold the heading.
-  c.heading_rad = a_h > 1e-9 ? fm::atan2(a_plus.y(), a_plus.x()) : current_heading_rad;
+  c.heading_rad = a_h2 > 1e-18 ? fm::atan2(a_plus.y(), a_plus.x()) : current_heading_rad;
   const double slope = std::clamp(tan_gamma_cmd, lim.tan_gamma_steep, lim.tan_gamma_shallow);
   c.gamma_rad = fm::atan(slope);
-  // |a⁺| with a⁺_z = |a⁺_xy| tan γ.
-  c.airspeed_mps = std::clamp(a_h * std::sqrt(1.0 + slope * slope), vp.min_airspeed_mps, vp.max_airspeed_mps);
+  // |a⁺| with a⁺_z = |a⁺_xy| tan γ, under one root.
+  c.airspeed_mps = std::clamp(std::sqrt(a_h2 * (1.0 + slope * slope)), vp.min_airspeed_mps, vp.max_airspeed_mps);
   return c;
 }
 
