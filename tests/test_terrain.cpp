@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 #include <vector>
 
 #include "core/terrain.hpp"
@@ -311,4 +312,27 @@ TEST(Terrain, DivisionFreeBoundFailsSafeOnOverflow_Eq9) {
   const pfmc::TerrainBound few(t);
   EXPECT_TRUE(few.below(0.0, 0.0, 0.0041));
   EXPECT_FALSE(few.below(0.0, 0.0, 0.0039));
+}
+
+TEST(Terrain, BoundMovesNoFasterThanItsSlopeBound_Eq9) {
+  pfmc::TerrainParams t;
+  t.base_m = 10.0;
+  t.peaks = {{0.0, 0.0, 900.0, 180.0, 120.0, 0.0}, {400.0, 100.0, 500.0, 100.0, 100.0, 0.0}};
+  const pfmc::TerrainBound bound(t);
+  // Σ h⁺ · 0.85 / σ_min = 900·0.85/120 + 500·0.85/100 = 6.375 + 4.25.
+  EXPECT_NEAR(bound.slope_bound(), 10.625, 1e-12);
+  // The bound as margin_m sees it (capped terms included): B(p) = rise − margin.
+  auto b = [&](double x, double y) { return 1e5 - bound.margin_m(x, y, 1e5); };
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> pos(-1200.0, 1200.0), step(-30.0, 30.0);
+  double worst_ratio = 0.0;
+  for (int k = 0; k < 200000; ++k) {
+    const double x = pos(rng), y = pos(rng), dx = step(rng), dy = step(rng);
+    const double l1 = std::fabs(dx) + std::fabs(dy);
+    const double change = std::fabs(b(x + dx, y + dy) - b(x, y));
+    ASSERT_LE(change, bound.slope_bound() * l1 + 1e-9) << x << ", " << y << " by " << dx << ", " << dy;
+    if (l1 > 1e-3) worst_ratio = std::max(worst_ratio, change / l1);
+  }
+  // Not absurdly loose either: the steepest sampled slope is a sizeable share of the bound.
+  EXPECT_GT(worst_ratio, 0.3 * bound.slope_bound());
 }
