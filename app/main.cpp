@@ -500,7 +500,12 @@ int cmd_sweep(const std::string& file, int threads, const std::string& out_arg, 
 int main(int argc, char** argv) {
   CLI::App app{"pfmc: Monte Carlo wind-robustness studies of multi-parafoil formations"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", std::string("pfmc ") + "0.1.0");
+  {
+    const json prov = pfmc::static_provenance();
+    app.set_version_flag("--version", "pfmc " + prov["pfmc_version"].get<std::string>() + " (commit " +
+                                          prov["git_commit"].get<std::string>() + ", model " +
+                                          prov["model_hash"].get<std::string>() + ")");
+  }
 
   std::string validate_file;
   auto* validate = app.add_subcommand("validate", "check a scenario, campaign or sweep file; exit 0 or 2");

@@ -15,6 +15,7 @@
 #include "montecarlo/config.hpp"
 #include "montecarlo/json_reader.hpp"
 #include "montecarlo/record.hpp"
+#include "montecarlo/version.hpp"
 
 namespace fs = std::filesystem;
 
@@ -222,6 +223,12 @@ std::pair<std::uintmax_t, std::uint64_t> scan_for_resume(const Campaign& c, cons
     throw std::invalid_argument(file.string() + ": was written by another configuration (config hash " +
                              (h.contains("config_hash") ? h["config_hash"].get<std::string>() : "missing") + ", this campaign " + want +
                              "); refusing to resume");
+  // Records of another simulation code would mix two models in one campaign.
+  const json* ph = h.contains("provenance") ? &h["provenance"] : nullptr;
+  const std::string had = ph && ph->contains("model_hash") ? (*ph)["model_hash"].get<std::string>() : "missing";
+  if (had != kPfmcModelHash)
+    throw std::invalid_argument(file.string() + ": was written by another version of the simulation code (model hash " + had +
+                                ", this build " + kPfmcModelHash + "); refusing to resume (start it again in a new --out)");
   std::uintmax_t good_bytes = line.size() + 1, pos = good_bytes;
   const std::size_t nc = c.cases.size();
   std::uint64_t records = 0;

@@ -65,6 +65,7 @@ json static_provenance() {
   json p;
   p["pfmc_version"] = kPfmcVersion;
   p["git_commit"] = kPfmcGitCommit;
+  p["model_hash"] = kPfmcModelHash;
 #if defined(__clang__)
   p["compiler"] = std::string("clang ") + __clang_version__;
 #elif defined(__GNUC__)

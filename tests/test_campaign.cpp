@@ -122,6 +122,25 @@ TEST(Seeding, ResumeRefusesAnotherConfigurationAndAFreshRunRefusesToClobber) {
   EXPECT_EQ(slurp(d / "out/runs.jsonl"), before);
 }
 
+TEST(Seeding, ResumeRefusesRecordsOfAnotherSimulationCode) {
+  // A runs.jsonl whose header names another model hash (records made by other
+  // simulation code) must not be continued: the campaign would mix two models.
+  const fs::path d = scratch();
+  const fs::path cfg = write_campaign(d, small_campaign(10, 6));
+  ASSERT_EQ(run("campaign " + cfg.string() + " --no-figures --out " + (d / "full").string(), d), 0);
+  const std::string full = slurp(d / "full/runs.jsonl");
+  const std::size_t at = full.find("\"model_hash\":\"");
+  ASSERT_NE(at, std::string::npos) << "the header must carry the model hash";
+  std::string other = full.substr(0, full.find('\n', full.find('\n') + 1) + 1);  // header and one record
+  other.replace(at + 14, 16, "0123456789abcdef");
+  fs::create_directories(d / "old");
+  std::ofstream(d / "old/runs.jsonl", std::ios::binary) << other;
+  std::string err;
+  EXPECT_EQ(run("campaign " + cfg.string() + " --no-figures --resume --out " + (d / "old").string(), d, &err), 2);
+  EXPECT_NE(err.find("model hash 0123456789abcdef"), std::string::npos) << err;
+  EXPECT_EQ(slurp(d / "old/runs.jsonl"), other);  // nothing written
+}
+
 TEST(CommonRandomNumbers, RunKOfEveryCaseSeesTheSameTerrainReleaseAndScaledGusts) {
   const pfmc::Campaign c = pfmc::parse_campaign(small_campaign(11, 5), "inline", PFMC_SOURCE_DIR);
   ASSERT_EQ(c.cases.size(), 2u);  // mild, strong
