@@ -80,20 +80,17 @@ void actuate(const VehicleParams& vp, const VehicleCommand& cmd, double dt_s, Ve
   actuate(VehicleLimits(vp), cmd, dt_s, s);
 }
 
-Vec3 air_velocity_mps(const VehicleState& s) {
-  double sg, cg, sh, ch;
-  fm::sincos(s.gamma_rad, sg, cg);
-  fm::sincos(s.heading_rad, sh, ch);
-  const double vh = s.airspeed_mps * cg;
-  return Vec3(vh * ch, vh * sh, s.airspeed_mps * sg);
-}
-
 Vec3 air_velocity_mps(const VehicleState& s, double& horizontal_mps) {
   double sg, cg, sh, ch;
   fm::sincos(s.gamma_rad, sg, cg);
   fm::sincos(s.heading_rad, sh, ch);
   horizontal_mps = s.airspeed_mps * cg;
   return Vec3(horizontal_mps * ch, horizontal_mps * sh, s.airspeed_mps * sg);
+}
+
+Vec3 air_velocity_mps(const VehicleState& s) {
+  double horizontal_mps;
+  return air_velocity_mps(s, horizontal_mps);
 }
 
 Vec3 kinematics_mps(const VehicleState& s, const Vec3& wind_mps) { return air_velocity_mps(s) + wind_mps; }
