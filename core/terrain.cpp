@@ -56,13 +56,13 @@ void TerrainBound::fraction(double x_m, double y_m, double& num, double& den) co
 bool TerrainBound::below(double x_m, double y_m, double rise_m) const {
   double num, den;
   fraction(x_m, y_m, num, den);
-  return num < rise_m * den;  // false for NaN or overflow
+  return std::isfinite(den) && num < rise_m * den;  // false for NaN or an overflowed denominator
 }
 
 double TerrainBound::margin_m(double x_m, double y_m, double rise_m) const {
   double num, den;
   fraction(x_m, y_m, num, den);
-  return num < rise_m * den ? rise_m - num / den : -1.0;
+  return std::isfinite(den) && num < rise_m * den ? rise_m - num / den : -1.0;
 }
 
 double widest_obstacle_radius_m(const TerrainParams& terrain, const Peak& peak) {

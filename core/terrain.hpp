@@ -26,8 +26,8 @@ double terrain_upper_bound_m(const TerrainParams& terrain, double x_m, double y_
 /// below a height, and the division unit was its bottleneck. The per-peak
 /// terms h_i / P_i are summed as one fraction N / D and compared as N < t·D.
 /// Each P_i is capped at 1e6 (which only raises the bound), so D stays finite
-/// for up to 50 peaks; beyond that an overflow makes the test answer false,
-/// the safe answer. Holds a reference to `terrain`, which must outlive it.
+/// for up to 50 peaks; beyond that an overflowed D makes the test answer
+/// false, the safe answer. Holds a reference to `terrain`, which must outlive it.
 class TerrainBound {
  public:
   explicit TerrainBound(const TerrainParams& terrain);

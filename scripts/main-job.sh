@@ -10,7 +10,9 @@ bash scripts/build.sh
 # Records made by another version of the simulation code are not resumed but
 # set aside (renamed, nothing deleted) and the campaign runs afresh.
 model=$(./build/pfmc --version | sed -n 's/.*model \([0-9a-f]*\)).*/\1/p')
-if [ -f reports/paper/runs.jsonl ] && ! head -n 1 reports/paper/runs.jsonl | grep -q "\"model_hash\":\"$model\""; then
+header=""
+[ -f reports/paper/runs.jsonl ] && header=$(head -n 1 reports/paper/runs.jsonl)
+if [ -f reports/paper/runs.jsonl ] && [[ "$header" != *"\"model_hash\":\"$model\""* ]]; then
   stale="reports/paper/runs.jsonl.stale-$(date +%Y%m%d%H%M%S)"
   echo "reports/paper/runs.jsonl is from another model version; moved to $stale" >&2
   mv reports/paper/runs.jsonl "$stale"

@@ -312,6 +312,15 @@ TEST(Terrain, DivisionFreeBoundFailsSafeOnOverflow_Eq9) {
   const pfmc::TerrainBound few(t);
   EXPECT_TRUE(few.below(0.0, 0.0, 0.0041));
   EXPECT_FALSE(few.below(0.0, 0.0, 0.0039));
+  // The denominator overflowing at the last term while the numerator is still
+  // finite (a review's counterexample): 51 capped far peaks, then a 100 m peak
+  // at q = 10 (P = 227.67). The true capped bound is 0.44 m; a parafoil 3 mm
+  // up must not be declared clear of it.
+  t.peaks.resize(51);
+  t.peaks.push_back(make_peak(std::sqrt(10.0) * 50.0, 0.0, 100.0, 50.0, 50.0));
+  const pfmc::TerrainBound edge(t);
+  EXPECT_FALSE(edge.below(0.0, 0.0, 0.003));
+  EXPECT_LT(edge.margin_m(0.0, 0.0, 0.003), 0.0);
 }
 
 TEST(Terrain, BoundMovesNoFasterThanItsSlopeBound_Eq9) {
