@@ -80,7 +80,7 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
   std::vector<double> terrain_skip_m(n, -1.0);  // flight the terrain test may still skip, in bound metres
   // nearest_sq: squared predicted closest approach to anyone [m²]; distances are
   // compared squared throughout, as square roots were the step's bottleneck.
-  std::vector<double> vz(n), height_agl(n), avoid_w(n), nearest_sq(n), terrain_now(n);
+  std::vector<double> vz(n), height_agl(n), avoid_w(n), nearest_sq(n);
   std::vector<Obstacle> obs_buf(static_cast<std::size_t>(n) * std::max(n_peaks, 1));
   std::vector<int> n_obs(n);
   std::vector<SvvField> field(n);
