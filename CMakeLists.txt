@@ -27,14 +27,16 @@ endif()
 # Link-time optimisation lets the step loop inline across core's files (its
 # helpers are small and called per parafoil-step): 6 % per run, measured with
 # bench/pfmc_bench. -fno-math-errno lets sqrt compile to the bare instruction;
-# nothing in pfmc reads errno. Neither changes a result: there is no FMA
-# contraction (no -march) and no reassociation (no -ffast-math).
+# nothing in pfmc reads errno. Neither changes a result: there is no
+# reassociation (no -ffast-math), and -ffp-contract=off forbids fusing a
+# multiply and an add even where an instruction set with FMA is enabled (the
+# step loop's AVX-512 build), so every build rounds every operation alike.
 include(CheckIPOSupported)
 check_ipo_supported(RESULT PFMC_IPO_SUPPORTED OUTPUT PFMC_IPO_ERROR)
 if(PFMC_IPO_SUPPORTED AND NOT DEFINED CMAKE_INTERPROCEDURAL_OPTIMIZATION)
   set(CMAKE_INTERPROCEDURAL_OPTIMIZATION ON)
 endif()
-add_compile_options(-fno-math-errno)
+add_compile_options(-fno-math-errno -ffp-contract=off)
 
 # Warnings for our own targets only.
 add_library(pfmc_warnings INTERFACE)

@@ -1,0 +1,75 @@
+// The committed paper report is a golden record: the current code must
+// reproduce its runs bit for bit. Optimisations of the step loop (stage
+// loops, SIMD lanes, instruction sets picked at run time) are meant to change
+// no result; this is where a change that does shows up. A deliberate change
+// of the model regenerates reports/paper/ (scripts/main-job.sh) in the same commit.
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "core/simulate.hpp"
+#include "montecarlo/campaign.hpp"
+
+namespace {
+
+using nlohmann::json;
+
+struct Golden {
+  pfmc::Campaign campaign;
+  std::vector<json> records;
+};
+
+const Golden& golden() {
+  static const Golden g = [] {
+    Golden out{pfmc::load_campaign(std::string(PFMC_SOURCE_DIR) + "/reports/paper/campaign.json"), {}};
+    std::ifstream f(std::string(PFMC_SOURCE_DIR) + "/reports/paper/runs.jsonl");
+    std::string line;
+    std::getline(f, line);  // header
+    while (std::getline(f, line)) out.records.push_back(json::parse(line));
+    return out;
+  }();
+  return g;
+}
+
+std::size_t case_index(const pfmc::Campaign& c, const std::string& name) {
+  for (std::size_t i = 0; i < c.cases.size(); ++i)
+    if (c.cases[i].name == name) return i;
+  ADD_FAILURE() << "no case " << name;
+  return 0;
+}
+
+void expect_reproduced(const json& rec) {
+  const Golden& g = golden();
+  const std::uint64_t run = rec.at("run");
+  const json now = pfmc::simulate_record(g.campaign, run, case_index(g.campaign, rec.at("case")));
+  // dump() prints every double to the shortest string that reads back to the
+  // same bits, so equal text means equal bits.
+  EXPECT_EQ(now.dump(), rec.dump()) << "run " << run << " case " << rec.at("case");
+}
+
+}  // namespace
+
+TEST(PaperReport, FirstHundredRunsOfEachCaseReproduceBitForBit) {
+  const Golden& g = golden();
+  ASSERT_EQ(g.records.size(), 4000u);
+  int checked = 0;
+  for (const json& rec : g.records) {
+    if (rec.at("run").get<std::uint64_t>() >= 100) break;  // records are in run order
+    expect_reproduced(rec);
+    ++checked;
+  }
+  EXPECT_EQ(checked, 200);
+}
+
+TEST(PaperReport, EveryRunThatDidNotLandReproducesBitForBit) {
+  // Strikes, timeouts and failures take the branches a clean landing never does.
+  int checked = 0;
+  for (const json& rec : golden().records) {
+    if (rec.at("status") == "landed") continue;
+    expect_reproduced(rec);
+    ++checked;
+  }
+  EXPECT_GE(checked, 20);  // 34 in the committed report
+}
