@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "core/formation.hpp"
+#include "core/lanes.hpp"
 #include "core/terrain.hpp"
 #include "core/wind.hpp"
 
@@ -90,10 +91,36 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
   std::vector<Phase> phase(n);
   std::vector<double> tan_gamma(n);  // glide-slope command tan γ_cmd
   std::vector<Vec2> v_svv_buf(n);    // the SVV resultant's direction flown at trim ground speed
-  std::vector<VehicleCommand> cmd(n);
-  std::vector<VehicleLimits> limits;
-  limits.reserve(n);
-  for (int i = 0; i < n; ++i) limits.emplace_back(in.vehicles[i]);
+  // The actuation stage runs in SIMD lanes, eight parafoils a block (core/lanes.hpp).
+  const lanes::Kernels& kernels = lanes::kernels();
+  std::vector<lanes::ActuateBlock> act((n + lanes::kWidth - 1) / lanes::kWidth);
+  for (int i = 0; i < static_cast<int>(act.size()) * lanes::kWidth; ++i) {
+    // Lanes past the last parafoil copy parafoil 0 and stay inactive; their
+    // inputs are set to values that keep every kernel on its fast path.
+    const int src = i < n ? i : 0;
+    const VehicleParams& vp = in.vehicles[src];
+    const VehicleLimits lim(vp);
+    lanes::ActuateBlock& b = act[i / lanes::kWidth];
+    const int l = i % lanes::kWidth;
+    b.horizon_s[l] = vp.response_time_s;
+    b.inv_response_time_s[l] = lim.inv_response_time_s;
+    b.tan_gamma_steep[l] = lim.tan_gamma_steep;
+    b.tan_gamma_shallow[l] = lim.tan_gamma_shallow;
+    b.min_airspeed_mps[l] = vp.min_airspeed_mps;
+    b.max_airspeed_mps[l] = vp.max_airspeed_mps;
+    b.max_turn_accel_mps2[l] = lim.max_turn_accel_mps2;
+    b.max_turn_rate_rad_s[l] = vp.max_turn_rate_rad_s;
+    b.max_gamma_rate_rad_s[l] = vp.max_gamma_rate_rad_s;
+    b.max_airspeed_rate_mps2[l] = vp.max_airspeed_rate_mps2;
+    b.active[l] = 0;
+    b.v_x_mps[l] = b.v_y_mps[l] = vp.trim_airspeed_mps;
+    b.u_x_mps2[l] = b.u_y_mps2[l] = b.wind_est_x_mps[l] = b.wind_est_y_mps[l] = 0.0;
+    b.tan_gamma_cmd[l] = lim.tan_gamma_shallow;
+    b.heading_rad[l] = b.gamma_rad[l] = b.turn_rate_rad_s[l] = 0.0;
+    b.airspeed_mps[l] = vp.trim_airspeed_mps;
+    b.va_x_mps[l] = b.va_y_mps[l] = b.va_z_mps[l] = b.va_h_mps[l] = 0.0;
+    b.max_turn_accel_seen_mps2[l] = 0.0;
+  }
 
   RunResult r;
   r.parafoil_status.assign(n, RunStatus::timeout);
@@ -137,7 +164,6 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
   double formation_sq_sum = 0.0;
   std::int64_t formation_count = 0;
   double last_unformed_time = 0.0;
-  double max_turn_accel = 0.0;  // max V |φ̇| [m/s²]
   bool failed = false;
   int n_airborne = n;
   double t = 0.0;
@@ -386,23 +412,34 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
       tan_gamma[i] = tan_gamma_cmd;
     }
 
-    // ---- actuate -----------------------------------------------------------
-    // Its own loops: each parafoil's command → actuation → air velocity is one
-    // long chain of dependent divisions and polynomials, and stage by stage
-    // the processor overlaps the chains of different parafoils.
+    // ---- actuate: command pipeline, rate limits, air velocity (SIMD lanes) --
+    for (int i = 0; i < n; ++i) {
+      lanes::ActuateBlock& b = act[i / lanes::kWidth];
+      const int l = i % lanes::kWidth;
+      b.active[l] = airborne[i] ? -1 : 0;
+      if (!airborne[i]) continue;
+      b.v_x_mps[l] = v[i].x();
+      b.v_y_mps[l] = v[i].y();
+      b.u_x_mps2[l] = u[i].x();
+      b.u_y_mps2[l] = u[i].y();
+      b.wind_est_x_mps[l] = wind_est[i].x();
+      b.wind_est_y_mps[l] = wind_est[i].y();
+      b.tan_gamma_cmd[l] = tan_gamma[i];
+      b.heading_rad[l] = st[i].heading_rad;
+      b.gamma_rad[l] = st[i].gamma_rad;
+      b.airspeed_mps[l] = st[i].airspeed_mps;
+    }
+    for (lanes::ActuateBlock& b : act) kernels.actuate(b, dt);
     for (int i = 0; i < n; ++i) {
       if (!airborne[i]) continue;
-      cmd[i] = command_from_accel(limits[i], v[i], u[i], in.vehicles[i].response_time_s, wind_est[i], tan_gamma[i],
-                                  st[i].heading_rad);
-    }
-    for (int i = 0; i < n; ++i) {
-      if (airborne[i]) actuate(limits[i], cmd[i], dt, st[i]);
-    }
-    for (int i = 0; i < n; ++i) {
-      if (!airborne[i]) continue;
-      va[i] = air_velocity_mps(st[i], va_h[i]);
-      // tan(bank) = V φ̇ / g is monotonic in V|φ̇|: keep its maximum, take atan once at the end.
-      max_turn_accel = std::max(max_turn_accel, std::abs(st[i].turn_rate_rad_s) * st[i].airspeed_mps);
+      const lanes::ActuateBlock& b = act[i / lanes::kWidth];
+      const int l = i % lanes::kWidth;
+      st[i].heading_rad = b.heading_rad[l];
+      st[i].gamma_rad = b.gamma_rad[l];
+      st[i].airspeed_mps = b.airspeed_mps[l];
+      st[i].turn_rate_rad_s = b.turn_rate_rad_s[l];
+      va[i] = Vec3(b.va_x_mps[l], b.va_y_mps[l], b.va_z_mps[l]);
+      va_h[i] = b.va_h_mps[l];
     }
 
     // ---- formation error while the leader flies ---------------------------
@@ -530,6 +567,10 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
   }
   r.flight_time_s = n_airborne > 0 ? t : last_td;
   r.formation_rms_error_m = formation_count > 0 ? std::sqrt(formation_sq_sum / static_cast<double>(formation_count)) : 0.0;
+  // tan(bank) = V φ̇ / g is monotonic in V|φ̇|: the lanes keep its maximum, atan is taken once.
+  double max_turn_accel = 0.0;  // [m/s²]
+  for (const lanes::ActuateBlock& b : act)
+    for (double a : b.max_turn_accel_seen_mps2) max_turn_accel = std::max(max_turn_accel, a);
   r.max_bank_deg = std::atan(max_turn_accel / kGravity_mps2) * 180.0 / kPi;
 
   r.status = RunStatus::landed;

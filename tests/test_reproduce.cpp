@@ -3,12 +3,14 @@
 // loops, SIMD lanes, instruction sets picked at run time) are meant to change
 // no result; this is where a change that does shows up. A deliberate change
 // of the model regenerates reports/paper/ (scripts/main-job.sh) in the same commit.
+#include <cstdlib>
 #include <fstream>
 #include <string>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "core/lanes.hpp"
 #include "core/simulate.hpp"
 #include "montecarlo/campaign.hpp"
 
@@ -72,4 +74,24 @@ TEST(PaperReport, EveryRunThatDidNotLandReproducesBitForBit) {
     ++checked;
   }
   EXPECT_GE(checked, 20);  // 34 in the committed report
+}
+
+TEST(PaperReport, RunsOnTheInstructionSetAskedFor) {
+  // The ctest variants set PFMC_SIMD; without it the widest set runs.
+  const char* want = std::getenv("PFMC_SIMD");
+  const pfmc::lanes::Kernels& k = pfmc::lanes::kernels();
+  if (want == nullptr) {
+    for (pfmc::lanes::Isa isa : {pfmc::lanes::Isa::avx512, pfmc::lanes::Isa::avx2}) {
+      if (pfmc::lanes::kernels_for(isa)) {
+        EXPECT_EQ(k.isa, isa);
+        break;
+      }
+    }
+    return;
+  }
+  bool runnable = false;
+  for (pfmc::lanes::Isa isa : {pfmc::lanes::Isa::generic, pfmc::lanes::Isa::avx2, pfmc::lanes::Isa::avx512}) {
+    if (std::string(pfmc::lanes::isa_name(isa)) == want) runnable = pfmc::lanes::kernels_for(isa) != nullptr;
+  }
+  if (runnable) EXPECT_STREQ(pfmc::lanes::isa_name(k.isa), want);
 }

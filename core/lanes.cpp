@@ -1,0 +1,52 @@
+#include "core/lanes.hpp"
+
+#include <cstdlib>
+#include <cstring>
+#include <initializer_list>
+
+namespace pfmc::lanes {
+
+namespace generic { extern const Kernels kKernels; }
+namespace avx2 { extern const Kernels kKernels; }
+namespace avx512 { extern const Kernels kKernels; }
+
+const char* isa_name(Isa isa) {
+  switch (isa) {
+    case Isa::generic: return "generic";
+    case Isa::avx2: return "avx2";
+    case Isa::avx512: return "avx512";
+  }
+  return "unknown";
+}
+
+const Kernels* kernels_for(Isa isa) {
+  switch (isa) {
+    case Isa::generic: return &generic::kKernels;
+    case Isa::avx2:
+      return __builtin_cpu_supports("avx2") ? &avx2::kKernels : nullptr;
+    case Isa::avx512:
+      // The set the avx512 build is compiled for (core/CMakeLists.txt).
+      return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
+                     __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512bw")
+                 ? &avx512::kKernels
+                 : nullptr;
+  }
+  return nullptr;
+}
+
+const Kernels& kernels() {
+  static const Kernels& chosen = []() -> const Kernels& {
+    const char* want = std::getenv("PFMC_SIMD");
+    for (Isa isa : {Isa::avx512, Isa::avx2, Isa::generic}) {
+      if (want && std::strcmp(want, isa_name(isa)) != 0) continue;
+      if (const Kernels* k = kernels_for(isa)) return *k;
+    }
+    // Nothing asked for, or what was asked for cannot run here: the widest that can.
+    for (Isa isa : {Isa::avx512, Isa::avx2})
+      if (const Kernels* k = kernels_for(isa)) return *k;
+    return generic::kKernels;
+  }();
+  return chosen;
+}
+
+}  // namespace pfmc::lanes

@@ -1,0 +1,65 @@
+#pragma once
+// The step loop's per-parafoil stages, eight parafoils at a time (one per
+// SIMD lane). simulate() gathers the lanes of a block, calls a kernel and
+// scatters the results back; a run with more than eight parafoils uses
+// several blocks.
+//
+// Each kernel is built three times, for baseline x86-64 (SSE2), AVX2 and
+// AVX-512, and lane_kernels() picks the widest the processor runs. Every
+// build does each lane's IEEE operations in the scalar code's order, with no
+// FMA contraction, so all three give the scalar functions' bits
+// (tests/test_lanes.cpp) and a run's record does not depend on the machine
+// (tests/test_reproduce.cpp runs under each).
+
+#include <cstdint>
+
+namespace pfmc::lanes {
+
+inline constexpr int kWidth = 8;
+
+/// Command pipeline, rate limits and air velocity (DESIGN §3, Eq. 1, 7–8):
+/// command_from_accel, actuate and air_velocity_mps for eight parafoils.
+struct alignas(64) ActuateBlock {
+  // Per-lane constants (VehicleParams / VehicleLimits), set once per run.
+  double horizon_s[kWidth];          ///< command horizon T (the response time τ) [s]
+  double inv_response_time_s[kWidth];
+  double tan_gamma_steep[kWidth], tan_gamma_shallow[kWidth];
+  double min_airspeed_mps[kWidth], max_airspeed_mps[kWidth];
+  double max_turn_accel_mps2[kWidth], max_turn_rate_rad_s[kWidth];
+  double max_gamma_rate_rad_s[kWidth], max_airspeed_rate_mps2[kWidth];
+  // Inputs of this step.
+  std::int64_t active[kWidth];       ///< −1: airborne, 0: leave this lane untouched
+  double v_x_mps[kWidth], v_y_mps[kWidth];          ///< ground velocity
+  double u_x_mps2[kWidth], u_y_mps2[kWidth];        ///< commanded acceleration
+  double wind_est_x_mps[kWidth], wind_est_y_mps[kWidth];
+  double tan_gamma_cmd[kWidth];
+  // State, updated in place on active lanes.
+  double heading_rad[kWidth], gamma_rad[kWidth], airspeed_mps[kWidth], turn_rate_rad_s[kWidth];
+  // Outputs on active lanes: the air velocity and its horizontal magnitude.
+  double va_x_mps[kWidth], va_y_mps[kWidth], va_z_mps[kWidth], va_h_mps[kWidth];
+  /// Running maximum of V |φ̇| over the run's steps [m/s²].
+  double max_turn_accel_seen_mps2[kWidth];
+};
+
+enum class Isa : std::uint8_t { generic, avx2, avx512 };
+const char* isa_name(Isa isa);
+
+struct Kernels {
+  Isa isa;
+  void (*actuate)(ActuateBlock& b, double dt_s);
+  // The vector elementary functions on eight lanes, for the tests.
+  void (*sincos)(const double* x, double* s, double* c);
+  void (*atan)(const double* x, double* y);
+  void (*atan2)(const double* y, const double* x, double* r);
+  void (*exp)(const double* x, double* y);
+};
+
+/// The kernels for `isa`, or nullptr when this processor cannot run them.
+const Kernels* kernels_for(Isa isa);
+
+/// The widest set this processor runs, chosen once. The environment variable
+/// PFMC_SIMD=generic|avx2|avx512 asks for a narrower one (for checking that
+/// the results agree); a set the processor cannot run is not chosen.
+const Kernels& kernels();
+
+}  // namespace pfmc::lanes

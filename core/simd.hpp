@@ -1,0 +1,215 @@
+#pragma once
+// Eight doubles at a time, for core/lanes_kernels.cpp only. One lane is one
+// parafoil; every function here does, lane by lane, exactly the IEEE
+// operations of its scalar counterpart in the same order (fastmath.hpp,
+// std::min/max/clamp), so a lane's bits equal the scalar code's. Branches
+// become selects: both sides are computed and the lane takes the one the
+// scalar code would have taken. Rare branches that leave the fast path
+// (arguments out of range, NaN) are finished lane by lane with the scalar code.
+//
+// The types are GCC vector extensions, lowered to whatever the translation
+// unit's instruction set offers (one zmm register, two ymm, four xmm). This
+// header is included by the kernel translation units alone, which are built
+// once per instruction set; everything in it has internal linkage so that
+// no inline function compiled for AVX-512 can be shared with baseline code.
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
+#define PFMC_SIMD_INLINE static inline __attribute__((always_inline))
+
+namespace pfmc::simd {
+namespace {
+
+constexpr int kLanes = 8;
+using vd = double __attribute__((vector_size(64)));
+using vl = std::int64_t __attribute__((vector_size(64)));  ///< lane masks: −1 true, 0 false
+
+PFMC_SIMD_INLINE vd load(const double* p) {
+  vd v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+PFMC_SIMD_INLINE void store(double* p, vd v) { std::memcpy(p, &v, sizeof v); }
+PFMC_SIMD_INLINE vd splat(double x) { return vd{} + x; }
+PFMC_SIMD_INLINE vd select(vl m, vd a, vd b) { return m ? a : b; }
+PFMC_SIMD_INLINE vl as_bits(vd x) { return __builtin_bit_cast(vl, x); }
+PFMC_SIMD_INLINE vd as_double(vl x) { return __builtin_bit_cast(vd, x); }
+
+// std::min(a, b) is b < a ? b : a, std::max(a, b) is a < b ? b : a, and
+// std::clamp(v, lo, hi) is v < lo ? lo : hi < v ? hi : v; the NaN behaviour
+// follows from the same comparisons.
+PFMC_SIMD_INLINE vd min(vd a, vd b) { return b < a ? b : a; }
+PFMC_SIMD_INLINE vd max(vd a, vd b) { return a < b ? b : a; }
+PFMC_SIMD_INLINE vd clamp(vd v, vd lo, vd hi) { return v < lo ? lo : (hi < v ? hi : v); }
+PFMC_SIMD_INLINE vd abs(vd x) { return as_double(as_bits(x) & INT64_MAX); }
+
+PFMC_SIMD_INLINE bool any(vl m) {
+#if defined(__AVX512F__)
+  const __m512i v = __builtin_bit_cast(__m512i, m);
+  return _mm512_test_epi64_mask(v, v) != 0;
+#else
+  std::int64_t acc = 0;
+  for (int l = 0; l < kLanes; ++l) acc |= m[l];
+  return acc != 0;
+#endif
+}
+
+PFMC_SIMD_INLINE vd sqrt(vd x) {
+#if defined(__AVX512F__)
+  return __builtin_bit_cast(vd, _mm512_sqrt_pd(__builtin_bit_cast(__m512d, x)));
+#elif defined(__AVX__)
+  __m256d h[2];
+  std::memcpy(h, &x, sizeof x);
+  h[0] = _mm256_sqrt_pd(h[0]);
+  h[1] = _mm256_sqrt_pd(h[1]);
+  vd r;
+  std::memcpy(&r, h, sizeof r);
+  return r;
+#elif defined(__SSE2__)
+  __m128d h[4];
+  std::memcpy(h, &x, sizeof x);
+  for (__m128d& q : h) q = _mm_sqrt_pd(q);
+  vd r;
+  std::memcpy(&r, h, sizeof r);
+  return r;
+#else
+  for (int l = 0; l < kLanes; ++l) x[l] = __builtin_sqrt(x[l]);
+  return x;
+#endif
+}
+
+/// The scalar code's static_cast<int64_t>(y) as a double, for |y| < 2^51:
+/// round to nearest by the 1.5·2^52 trick, then step back toward zero where
+/// that rounded away from it. `bits` gets y's integer part in its low mantissa bits.
+constexpr double kRoundMagic = 6755399441055744.0;  // 1.5 · 2^52
+PFMC_SIMD_INLINE vd trunc_small(vd y, vl& bits) {
+  const vd rn = (y + kRoundMagic) - kRoundMagic;
+  vd t = select((y >= 0.0) & (rn > y), rn - 1.0, rn);
+  t = select((y < 0.0) & (rn < y), t + 1.0, t);
+  bits = as_bits(t + kRoundMagic);  // low bits: t in two's complement
+  return t;
+}
+
+// ---- fastmath.hpp, lane by lane ---------------------------------------------
+
+PFMC_SIMD_INLINE vd kernel_sin(vd r) {
+  constexpr double S1 = -1.66666666666666324348e-01, S2 = 8.33333333332248946124e-03,
+                   S3 = -1.98412698298579493134e-04, S4 = 2.75573137070700676789e-06,
+                   S5 = -2.50507602534068634195e-08, S6 = 1.58969099521155010221e-10;
+  const vd z = r * r;
+  const vd p = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
+  return r + z * r * (S1 + z * p);
+}
+
+PFMC_SIMD_INLINE vd kernel_cos(vd r) {
+  constexpr double C1 = 4.16666666666666019037e-02, C2 = -1.38888888888741095749e-03,
+                   C3 = 2.48015872894767294178e-05, C4 = -2.75573143513906633035e-07,
+                   C5 = 2.08757232129817482790e-09, C6 = -1.13596475577881948265e-11;
+  const vd z = r * r;
+  const vd p = z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+  const vd ar = abs(r);
+  const vd near = 1.0 - (0.5 * z - p);
+  // qx: |r|/4 cut to its high word, or 0.28125 above 0.78125 (see fastmath.hpp).
+  using vu = std::uint64_t __attribute__((vector_size(64)));
+  const vu hi = ((__builtin_bit_cast(vu, ar) >> 32) - 0x00200000u) << 32;
+  const vd qx = select(ar > 0.78125, splat(0.28125), __builtin_bit_cast(vd, hi));
+  const vd far = (1.0 - qx) - ((0.5 * z - qx) - p);
+  return select(ar < 0.3, near, far);
+}
+
+PFMC_SIMD_INLINE void sincos(vd x, vd& s, vd& c) {
+  constexpr double kInvPio2 = 6.36619772367581382433e-01;
+  constexpr double kPio2_1 = 1.57079632673412561417e+00, kPio2_2 = 6.07710050630396597660e-11,
+                   kPio2_3 = 2.02226624871116645580e-21;
+  const vd ax = abs(x);
+  const vl small = ax <= 0.78539816339744830962;
+  vl kbits;
+  const vd kd = trunc_small(x * kInvPio2 + select(x < 0.0, splat(-0.5), splat(0.5)), kbits);
+  const vd r = select(small, x, ((x - kd * kPio2_1) - kd * kPio2_2) - kd * kPio2_3);
+  const vl q = small ? vl{} : (kbits & 3);  // the quadrant, kd & 3
+  const vd sr = kernel_sin(r), cr = kernel_cos(r);
+  const vl swap = (q & 1) != 0;
+  const vd s0 = select(swap, cr, sr), c0 = select(swap, sr, cr);
+  s = select((q & 2) != 0, -s0, s0);
+  c = select((q == 1) | (q == 2), -c0, c0);
+  const vl out = ~(ax < 1.6e6);  // also NaN and ±inf
+  if (any(out)) {
+    for (int l = 0; l < kLanes; ++l) {
+      if (out[l]) {
+        s[l] = std::sin(x[l]);
+        c[l] = std::cos(x[l]);
+      }
+    }
+  }
+}
+
+PFMC_SIMD_INLINE vd atan(vd x) {
+  constexpr double P0 = -8.750608600031904122785e-01, P1 = -1.615753718733365076637e+01,
+                   P2 = -7.500855792314704667340e+01, P3 = -1.228866684490136173410e+02,
+                   P4 = -6.485021904942025371773e+01;
+  constexpr double Q0 = 2.485846490142306297962e+01, Q1 = 1.650270098316988542046e+02,
+                   Q2 = 4.328810604912902668951e+02, Q3 = 4.853903996359136964868e+02,
+                   Q4 = 1.945506571482613964425e+02;
+  constexpr double kT3P8 = 2.41421356237309504880;
+  constexpr double kMoreBits = 6.123233995736765886130e-17;
+  constexpr double kPio2 = 1.57079632679489661923, kPio4 = 7.85398163397448309616e-01;
+  const vd t0 = abs(x);
+  const vl big = t0 > kT3P8;
+  const vl mid = ~big & (t0 > 0.66);
+  const vd t = select(big, -1.0 / t0, select(mid, (t0 - 1.0) / (t0 + 1.0), t0));
+  const vd base = select(big, splat(kPio2), select(mid, splat(kPio4), vd{}));
+  const vd extra = select(big, splat(kMoreBits), select(mid, splat(0.5 * kMoreBits), vd{}));
+  const vd z = t * t;
+  const vd p = (((P0 * z + P1) * z + P2) * z + P3) * z + P4;
+  const vd q = ((((z + Q0) * z + Q1) * z + Q2) * z + Q3) * z + Q4;
+  const vd y = base + (t + t * z * (p / q) + extra);
+  return select(x != x, x, select(x < 0.0, -y, y));
+}
+
+PFMC_SIMD_INLINE vd atan2(vd y, vd x) {
+  constexpr double kPi = 3.14159265358979323846, kPio2 = 1.57079632679489661923;
+  constexpr double kPiLo = 1.2246467991473532e-16;
+  const vd ax = abs(x), ay = abs(y);
+  const vl flat = ay <= ax;
+  const vd a = atan(select(flat, y, x) / select(flat, x, y));
+  const vd r_flat = select(x > 0.0, a, select(y >= 0.0, kPi + (a + kPiLo), -kPi + (a - kPiLo)));
+  const vd r_steep = select(y > 0.0, kPio2 - a, -kPio2 - a);
+  vd r = select(flat, r_flat, r_steep);
+  const vl special = ~((ax > 0.0) & (ay > 0.0) & (ax < 1e300) & (ay < 1e300));
+  if (any(special)) {
+    for (int l = 0; l < kLanes; ++l)
+      if (special[l]) r[l] = std::atan2(y[l], x[l]);
+  }
+  return r;
+}
+
+PFMC_SIMD_INLINE vd exp(vd x) {
+  constexpr double kLn2Hi = 6.93147180369123816490e-01, kLn2Lo = 1.90821492927058770002e-10;
+  constexpr double kInvLn2 = 1.44269504088896338700e+00;
+  constexpr double P1 = 1.66666666666666019037e-01, P2 = -2.77777777770155933842e-03,
+                   P3 = 6.61375632143793436117e-05, P4 = -1.65339022054652515390e-06,
+                   P5 = 4.13813679705723846039e-08;
+  const vl out = ~(abs(x) < 708.0);
+  vl kbits;
+  const vd kd = trunc_small(x * kInvLn2 + select(x < 0.0, splat(-0.5), splat(0.5)), kbits);
+  const vd hi = x - kd * kLn2Hi, lo = kd * kLn2Lo;
+  const vd r = hi - lo;
+  const vd z = r * r;
+  const vd c = r - z * (P1 + z * (P2 + z * (P3 + z * (P4 + z * P5))));
+  const vd er = 1.0 - ((lo - (r * c) / (2.0 - c)) - hi);
+  vd res = as_double(as_bits(er) + (kbits << 52));  // 2^k through the exponent field, modulo 2^64 as in the scalar code
+  if (any(out)) {
+    for (int l = 0; l < kLanes; ++l)
+      if (out[l]) res[l] = std::exp(x[l]);
+  }
+  return res;
+}
+
+}  // namespace
+}  // namespace pfmc::simd

@@ -1,0 +1,228 @@
+// core/lanes.hpp: every lane of every instruction-set build gives the bits of
+// the scalar code it mirrors (fastmath.hpp; command_from_accel, actuate and
+// air_velocity_mps in vehicle.cpp). Inputs cover the fast paths, the selects
+// between them and the lane-by-lane fallbacks (NaN, infinities, zeros, huge
+// arguments, headings across ±π).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "core/fastmath.hpp"
+#include "core/lanes.hpp"
+#include "core/vehicle.hpp"
+
+namespace {
+
+using pfmc::lanes::Isa;
+using pfmc::lanes::Kernels;
+using pfmc::lanes::kWidth;
+
+std::uint64_t bits(double x) {
+  std::uint64_t b;
+  std::memcpy(&b, &x, sizeof b);
+  return b;
+}
+
+/// Same bits, or both NaN (the payload of a NaN is not specified by the scalar code either).
+::testing::AssertionResult same(double want, double got) {
+  if (bits(want) == bits(got) || (std::isnan(want) && std::isnan(got))) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "want " << want << " (0x" << std::hex << bits(want) << "), got " << got
+                                       << " (0x" << bits(got) << ")";
+}
+
+std::vector<const Kernels*> available() {
+  std::vector<const Kernels*> out;
+  for (Isa isa : {Isa::generic, Isa::avx2, Isa::avx512})
+    if (const Kernels* k = pfmc::lanes::kernels_for(isa)) out.push_back(k);
+  return out;
+}
+
+/// Arguments for the elementary functions: a dense sweep, random values over
+/// many magnitudes, and the special values.
+std::vector<double> arguments(double span) {
+  std::vector<double> x;
+  const double inf = std::numeric_limits<double>::infinity(), nan = std::numeric_limits<double>::quiet_NaN();
+  for (double s : {0.0, -0.0, inf, -inf, nan, 1e-310, -1e-310, 0.3, -0.3, 0.66, 2.41421356237309504880,
+                   0.78539816339744830962, 0.78125, 1.6e6, -1.6e6, 2e6, 707.9, -707.9, 708.0, -708.0, 1e300, -1e300})
+    x.push_back(s);
+  const int n = 200000;
+  for (int k = 0; k <= n; ++k) x.push_back(-span + 2.0 * span * k / n);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> e(-30.0, 7.0), sign(-1.0, 1.0);
+  for (int k = 0; k < 100000; ++k) x.push_back((sign(rng) < 0 ? -1.0 : 1.0) * std::pow(10.0, e(rng)));
+  while (x.size() % kWidth != 0) x.push_back(0.5);
+  return x;
+}
+
+}  // namespace
+
+TEST(Lanes, TheChosenSetIsOneThisProcessorRuns) {
+  const Kernels& k = pfmc::lanes::kernels();
+  EXPECT_EQ(pfmc::lanes::kernels_for(k.isa), &k) << pfmc::lanes::isa_name(k.isa);
+  ASSERT_NE(pfmc::lanes::kernels_for(Isa::generic), nullptr);  // baseline x86-64 always runs
+}
+
+TEST(Lanes, SinCosEveryLaneHasTheScalarBits) {
+  const std::vector<double> x = arguments(40.0);
+  for (const Kernels* k : available()) {
+    SCOPED_TRACE(pfmc::lanes::isa_name(k->isa));
+    int bad = 0;
+    for (std::size_t i = 0; i < x.size(); i += kWidth) {
+      double s[kWidth], c[kWidth];
+      k->sincos(&x[i], s, c);
+      for (int l = 0; l < kWidth && bad < 5; ++l) {
+        double ws, wc;
+        pfmc::fm::sincos(x[i + l], ws, wc);
+        if (!same(ws, s[l]) || !same(wc, c[l])) {
+          ++bad;
+          ADD_FAILURE() << "x = " << x[i + l] << ": sin " << same(ws, s[l]).message() << "; cos " << same(wc, c[l]).message();
+        }
+      }
+    }
+  }
+}
+
+TEST(Lanes, AtanAndAtan2EveryLaneHasTheScalarBits) {
+  const std::vector<double> x = arguments(10.0);
+  std::vector<double> y(x.rbegin(), x.rend());  // pairs every sign and magnitude with others
+  for (const Kernels* k : available()) {
+    SCOPED_TRACE(pfmc::lanes::isa_name(k->isa));
+    int bad = 0;
+    for (std::size_t i = 0; i < x.size() && bad < 5; i += kWidth) {
+      double a[kWidth], a2[kWidth];
+      k->atan(&x[i], a);
+      k->atan2(&y[i], &x[i], a2);
+      for (int l = 0; l < kWidth; ++l) {
+        const ::testing::AssertionResult r1 = same(pfmc::fm::atan(x[i + l]), a[l]);
+        const ::testing::AssertionResult r2 = same(pfmc::fm::atan2(y[i + l], x[i + l]), a2[l]);
+        if (!r1 || !r2) {
+          ++bad;
+          ADD_FAILURE() << "atan(" << x[i + l] << ") " << r1.message() << "; atan2(" << y[i + l] << ", " << x[i + l]
+                        << ") " << r2.message();
+        }
+      }
+    }
+  }
+}
+
+TEST(Lanes, ExpEveryLaneHasTheScalarBits) {
+  const std::vector<double> x = arguments(720.0);
+  for (const Kernels* k : available()) {
+    SCOPED_TRACE(pfmc::lanes::isa_name(k->isa));
+    int bad = 0;
+    for (std::size_t i = 0; i < x.size() && bad < 5; i += kWidth) {
+      double e[kWidth];
+      k->exp(&x[i], e);
+      for (int l = 0; l < kWidth; ++l) {
+        if (!same(pfmc::fm::exp(x[i + l]), e[l])) {
+          ++bad;
+          ADD_FAILURE() << "exp(" << x[i + l] << ") " << same(pfmc::fm::exp(x[i + l]), e[l]).message();
+        }
+      }
+    }
+  }
+}
+
+// The actuation kernel against command_from_accel → actuate → air_velocity_mps,
+// on random vehicles, states and commands (some lanes inactive, which must be
+// left exactly as they were).
+TEST(Lanes, ActuateEveryLaneMatchesTheScalarPipeline_Eq1_Eq3_Eq7_Eq8) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  auto in = [&](double lo, double hi) { return lo + (hi - lo) * u01(rng); };
+  const double dt = 0.1;
+  for (const Kernels* k : available()) {
+    SCOPED_TRACE(pfmc::lanes::isa_name(k->isa));
+    std::mt19937_64 rng_k(5);  // the same cases for every set
+    rng = rng_k;
+    int checked = 0, wrapped = 0;
+    for (int trial = 0; trial < 20000; ++trial) {
+      pfmc::lanes::ActuateBlock b{};
+      std::vector<pfmc::VehicleParams> vp(kWidth);
+      std::vector<pfmc::VehicleState> st(kWidth);
+      std::vector<pfmc::Vec2> v(kWidth), u(kWidth), w(kWidth);
+      std::vector<double> tg(kWidth);
+      for (int l = 0; l < kWidth; ++l) {
+        pfmc::VehicleParams& p = vp[l];
+        p.response_time_s = in(0.05, 2.0);  // some at or below Δt: reached in one step
+        p.min_airspeed_mps = in(6.0, 10.0);
+        p.max_airspeed_mps = p.min_airspeed_mps + in(1.0, 10.0);
+        p.max_turn_rate_rad_s = in(0.1, 1.0);
+        p.max_bank_rad = in(0.2, 0.8);
+        p.max_gamma_rate_rad_s = in(0.01, 0.5);
+        p.max_airspeed_rate_mps2 = in(0.2, 3.0);
+        p.steep_glide_ratio = in(1.0, 2.5);
+        p.shallow_glide_ratio = p.steep_glide_ratio + in(0.5, 3.0);
+        const pfmc::VehicleLimits lim(p);
+        b.horizon_s[l] = p.response_time_s;
+        b.inv_response_time_s[l] = lim.inv_response_time_s;
+        b.tan_gamma_steep[l] = lim.tan_gamma_steep;
+        b.tan_gamma_shallow[l] = lim.tan_gamma_shallow;
+        b.min_airspeed_mps[l] = p.min_airspeed_mps;
+        b.max_airspeed_mps[l] = p.max_airspeed_mps;
+        b.max_turn_accel_mps2[l] = lim.max_turn_accel_mps2;
+        b.max_turn_rate_rad_s[l] = p.max_turn_rate_rad_s;
+        b.max_gamma_rate_rad_s[l] = p.max_gamma_rate_rad_s;
+        b.max_airspeed_rate_mps2[l] = p.max_airspeed_rate_mps2;
+        b.active[l] = u01(rng) < 0.8 ? -1 : 0;
+        // Headings near ±π and commands across the cut exercise the wrap.
+        st[l].heading_rad = u01(rng) < 0.3 ? (u01(rng) < 0.5 ? 1.0 : -1.0) * in(3.0, 3.14159265358979) : in(-3.14, 3.14);
+        st[l].gamma_rad = in(-0.6, 0.0);
+        st[l].airspeed_mps = in(0.0, 18.0);  // 0 exercises the 1e-3 floor
+        st[l].turn_rate_rad_s = in(-1.0, 1.0);
+        v[l] = pfmc::Vec2(in(-20, 20), in(-20, 20));
+        u[l] = u01(rng) < 0.05 ? pfmc::Vec2(0.0, 0.0) : pfmc::Vec2(in(-5, 5), in(-5, 5));
+        w[l] = u01(rng) < 0.05 ? pfmc::Vec2(v[l]) : pfmc::Vec2(in(-8, 8), in(-8, 8));  // zero air velocity: hold heading
+        tg[l] = in(-1.5, 0.2);
+        b.v_x_mps[l] = v[l].x();
+        b.v_y_mps[l] = v[l].y();
+        b.u_x_mps2[l] = u[l].x();
+        b.u_y_mps2[l] = u[l].y();
+        b.wind_est_x_mps[l] = w[l].x();
+        b.wind_est_y_mps[l] = w[l].y();
+        b.tan_gamma_cmd[l] = tg[l];
+        b.heading_rad[l] = st[l].heading_rad;
+        b.gamma_rad[l] = st[l].gamma_rad;
+        b.airspeed_mps[l] = st[l].airspeed_mps;
+        b.turn_rate_rad_s[l] = st[l].turn_rate_rad_s;
+        b.va_x_mps[l] = b.va_y_mps[l] = b.va_z_mps[l] = b.va_h_mps[l] = -7.0;
+        b.max_turn_accel_seen_mps2[l] = in(0.0, 3.0);
+      }
+      const pfmc::lanes::ActuateBlock before = b;
+      k->actuate(b, dt);
+      for (int l = 0; l < kWidth; ++l) {
+        if (!b.active[l]) {
+          EXPECT_EQ(std::memcmp(&before.heading_rad[l], &b.heading_rad[l], sizeof(double)), 0);
+          EXPECT_TRUE(same(before.airspeed_mps[l], b.airspeed_mps[l]));
+          EXPECT_TRUE(same(before.va_x_mps[l], b.va_x_mps[l]));
+          EXPECT_TRUE(same(before.max_turn_accel_seen_mps2[l], b.max_turn_accel_seen_mps2[l]));
+          continue;
+        }
+        const pfmc::VehicleLimits lim(vp[l]);
+        pfmc::VehicleState s = st[l];
+        const pfmc::VehicleCommand cmd =
+            pfmc::command_from_accel(lim, v[l], u[l], vp[l].response_time_s, w[l], tg[l], s.heading_rad);
+        if (std::fabs(cmd.heading_rad - s.heading_rad) > 3.14159265358979) ++wrapped;
+        pfmc::actuate(lim, cmd, dt, s);
+        double horizontal;
+        const pfmc::Vec3 va = pfmc::air_velocity_mps(s, horizontal);
+        ASSERT_TRUE(same(s.heading_rad, b.heading_rad[l])) << "trial " << trial << " lane " << l;
+        ASSERT_TRUE(same(s.gamma_rad, b.gamma_rad[l])) << "trial " << trial << " lane " << l;
+        ASSERT_TRUE(same(s.airspeed_mps, b.airspeed_mps[l])) << "trial " << trial << " lane " << l;
+        ASSERT_TRUE(same(s.turn_rate_rad_s, b.turn_rate_rad_s[l])) << "trial " << trial << " lane " << l;
+        ASSERT_TRUE(same(va.x(), b.va_x_mps[l]) && same(va.y(), b.va_y_mps[l]) && same(va.z(), b.va_z_mps[l]));
+        ASSERT_TRUE(same(horizontal, b.va_h_mps[l]));
+        ASSERT_TRUE(same(std::max(before.max_turn_accel_seen_mps2[l], std::abs(s.turn_rate_rad_s) * s.airspeed_mps),
+                         b.max_turn_accel_seen_mps2[l]));
+        ++checked;
+      }
+    }
+    EXPECT_GT(checked, 100000);
+    EXPECT_GT(wrapped, 1000);  // the wrap's lane-by-lane path was taken
+  }
+}
