@@ -93,5 +93,7 @@ TEST(PaperReport, RunsOnTheInstructionSetAskedFor) {
   for (pfmc::lanes::Isa isa : {pfmc::lanes::Isa::generic, pfmc::lanes::Isa::avx2, pfmc::lanes::Isa::avx512}) {
     if (std::string(pfmc::lanes::isa_name(isa)) == want) runnable = pfmc::lanes::kernels_for(isa) != nullptr;
   }
-  if (runnable) EXPECT_STREQ(pfmc::lanes::isa_name(k.isa), want);
+  if (runnable) {
+    EXPECT_STREQ(pfmc::lanes::isa_name(k.isa), want);
+  }
 }
