@@ -10,6 +10,11 @@ namespace generic { extern const Kernels kKernels; }
 namespace avx2 { extern const Kernels kKernels; }
 namespace avx512 { extern const Kernels kKernels; }
 
+int pair_lanes(int n_parafoils) {
+  const int pairs = n_parafoils * (n_parafoils - 1) / 2;
+  return (pairs + kWidth - 1) / kWidth * kWidth;
+}
+
 const char* isa_name(Isa isa) {
   switch (isa) {
     case Isa::generic: return "generic";

@@ -41,12 +41,41 @@ struct alignas(64) ActuateBlock {
   double max_turn_accel_seen_mps2[kWidth];
 };
 
+/// Separation (Eq. 22–23 at the predicted closest approach): for every
+/// airborne pair i < j, the closest approach within the look-ahead and, inside
+/// the cut-off, the push P_ik (x_i − x_k) along the horizontal direction
+/// simulate() documents, summed per parafoil. Pairs are the lanes here (a
+/// formation of six has fifteen), so the square roots, divisions and
+/// exponentials of all pairs share a few vector instructions.
+struct PairIo {
+  int n_parafoils = 0;
+  // Per parafoil, filled by the caller.
+  const std::int64_t* active = nullptr;  ///< −1: airborne
+  const double *p_x_m = nullptr, *p_y_m = nullptr, *p_z_m = nullptr;
+  const double *v_x_mps = nullptr, *v_y_mps = nullptr, *v_z_mps = nullptr;
+  // Per parafoil, written by the kernel.
+  double *rep_x_m = nullptr, *rep_y_m = nullptr;  ///< Σ_k P_ik (x_i − x_k)
+  double* nearest_sq_m2 = nullptr;                ///< squared closest approach to anyone (1e60: none in reach)
+  double* scratch = nullptr;              ///< 9 · pair_lanes(n_parafoils) doubles
+  std::int64_t* mask_scratch = nullptr;   ///< 2 · pair_lanes(n_parafoils) masks
+};
+
+/// Number of pair lanes: n(n−1)/2 rounded up to kWidth.
+int pair_lanes(int n_parafoils);
+
+struct PairParams {
+  double cutoff_sq_m2;     ///< repulsion cut-off, squared
+  double lookahead_s;      ///< closest-approach horizon T
+  double lookahead_sq_s2;
+};
+
 enum class Isa : std::uint8_t { generic, avx2, avx512 };
 const char* isa_name(Isa isa);
 
 struct Kernels {
   Isa isa;
   void (*actuate)(ActuateBlock& b, double dt_s);
+  void (*pairs)(const PairIo& io, const PairParams& p);
   // The vector elementary functions on eight lanes, for the tests.
   void (*sincos)(const double* x, double* s, double* c);
   void (*atan)(const double* x, double* y);

@@ -27,44 +27,51 @@ constexpr double kPi = 3.14159265358979323846;
 
 /// wrap_angle_rad: the common case is already in (−π, π]; the rest goes lane by lane.
 PFMC_SIMD_INLINE vd wrap_angle(vd a) {
-  const vl out = (a > kPi) | (a <= -kPi);
-  if (simd::any(out)) {
-    for (int l = 0; l < simd::kLanes; ++l)
-      if (out[l]) a[l] = pfmc::wrap_angle_rad(a[l]);
+  if (const unsigned out = simd::mask_bits((a > kPi) | (a <= -kPi))) [[unlikely]] {
+    double as[simd::kLanes];
+    simd::store(as, a);
+    simd::for_each_lane(out, [&](int l) { as[l] = pfmc::wrap_angle_rad(as[l]); });
+    return load(as);
   }
   return a;
 }
 
 PFMC_SIMD_INLINE void store_where(double* p, vl m, vd v) { simd::store(p, select(m, v, load(p))); }
 
-void actuate(ActuateBlock& b, double dt_s) {
-  vl active;
-  std::memcpy(&active, b.active, sizeof active);
-  const vd heading = load(b.heading_rad), gamma = load(b.gamma_rad), airspeed = load(b.airspeed_mps);
+PFMC_SIMD_INLINE vl load_mask(const std::int64_t* p) {
+  vl m;
+  std::memcpy(&m, p, sizeof m);
+  return m;
+}
+
+/// One register's worth of lanes of an ActuateBlock, starting at lane c.
+PFMC_SIMD_INLINE void actuate_lanes(ActuateBlock& b, int c, double dt_s) {
+  const vl active = load_mask(b.active + c);
+  const vd heading = load(b.heading_rad + c), gamma = load(b.gamma_rad + c), airspeed = load(b.airspeed_mps + c);
 
   // command_from_accel (core/vehicle.cpp).
-  const vd horizon = load(b.horizon_s);
-  const vd a_x = (load(b.v_x_mps) + load(b.u_x_mps2) * horizon) - load(b.wind_est_x_mps);
-  const vd a_y = (load(b.v_y_mps) + load(b.u_y_mps2) * horizon) - load(b.wind_est_y_mps);
+  const vd horizon = load(b.horizon_s + c);
+  const vd a_x = (load(b.v_x_mps + c) + load(b.u_x_mps2 + c) * horizon) - load(b.wind_est_x_mps + c);
+  const vd a_y = (load(b.v_y_mps + c) + load(b.u_y_mps2 + c) * horizon) - load(b.wind_est_y_mps + c);
   const vd a_h2 = a_x * a_x + a_y * a_y;
   const vd heading_cmd = select(a_h2 > 1e-18, simd::atan2(a_y, a_x), heading);
-  const vd slope = simd::clamp(load(b.tan_gamma_cmd), load(b.tan_gamma_steep), load(b.tan_gamma_shallow));
+  const vd slope = simd::clamp(load(b.tan_gamma_cmd + c), load(b.tan_gamma_steep + c), load(b.tan_gamma_shallow + c));
   const vd gamma_cmd = simd::atan(slope);
-  const vd airspeed_cmd = simd::clamp(simd::sqrt(a_h2 * (1.0 + slope * slope)), load(b.min_airspeed_mps),
-                                      load(b.max_airspeed_mps));
+  const vd airspeed_cmd = simd::clamp(simd::sqrt(a_h2 * (1.0 + slope * slope)), load(b.min_airspeed_mps + c),
+                                      load(b.max_airspeed_mps + c));
 
   // actuate (core/vehicle.cpp).
-  const vd inv_tau = load(b.inv_response_time_s);
+  const vd inv_tau = load(b.inv_response_time_s + c);
   const vd lag = simd::min(splat(1.0), dt_s * inv_tau);
   const vd gain_per_s = select(lag < 1.0, inv_tau, splat(1.0 / dt_s));
   const vd v = simd::max(airspeed, splat(1e-3));
-  const vd max_accel = load(b.max_turn_accel_mps2), max_turn = load(b.max_turn_rate_rad_s);
+  const vd max_accel = load(b.max_turn_accel_mps2 + c), max_turn = load(b.max_turn_rate_rad_s + c);
   const vd max_rate = select(max_accel < max_turn * v, max_accel / v, max_turn);
   const vd rate = simd::clamp(wrap_angle(heading_cmd - heading) * gain_per_s, -max_rate, max_rate);
   const vd heading_new = wrap_angle(heading + rate * dt_s);
-  const vd gl = load(b.max_gamma_rate_rad_s) * dt_s;
+  const vd gl = load(b.max_gamma_rate_rad_s + c) * dt_s;
   const vd gamma_new = gamma + simd::clamp((gamma_cmd - gamma) * lag, -gl, gl);
-  const vd vlim = load(b.max_airspeed_rate_mps2) * dt_s;
+  const vd vlim = load(b.max_airspeed_rate_mps2 + c) * dt_s;
   const vd airspeed_new = airspeed + simd::clamp((airspeed_cmd - airspeed) * lag, -vlim, vlim);
 
   // air_velocity_mps (core/vehicle.cpp) and the bank-angle statistic of simulate().
@@ -73,31 +80,225 @@ void actuate(ActuateBlock& b, double dt_s) {
   simd::sincos(heading_new, sh, ch);
   const vd horizontal = airspeed_new * cg;
 
-  store_where(b.heading_rad, active, heading_new);
-  store_where(b.gamma_rad, active, gamma_new);
-  store_where(b.airspeed_mps, active, airspeed_new);
-  store_where(b.turn_rate_rad_s, active, rate);
-  store_where(b.va_x_mps, active, horizontal * ch);
-  store_where(b.va_y_mps, active, horizontal * sh);
-  store_where(b.va_z_mps, active, airspeed_new * sg);
-  store_where(b.va_h_mps, active, horizontal);
-  store_where(b.max_turn_accel_seen_mps2, active,
-              simd::max(load(b.max_turn_accel_seen_mps2), simd::abs(rate) * airspeed_new));
+  store_where(b.heading_rad + c, active, heading_new);
+  store_where(b.gamma_rad + c, active, gamma_new);
+  store_where(b.airspeed_mps + c, active, airspeed_new);
+  store_where(b.turn_rate_rad_s + c, active, rate);
+  store_where(b.va_x_mps + c, active, horizontal * ch);
+  store_where(b.va_y_mps + c, active, horizontal * sh);
+  store_where(b.va_z_mps + c, active, airspeed_new * sg);
+  store_where(b.va_h_mps + c, active, horizontal);
+  store_where(b.max_turn_accel_seen_mps2 + c, active,
+              simd::max(load(b.max_turn_accel_seen_mps2 + c), simd::abs(rate) * airspeed_new));
+}
+
+void actuate(ActuateBlock& b, double dt_s) {
+  for (int c = 0; c < kWidth; c += simd::kLanes) actuate_lanes(b, c, dt_s);
+}
+
+// The separation loop of simulate() as it was written for one pair at a time
+// (i < j in order; rep_i += w, rep_j −= w) becomes: the pairs' differences,
+// the pairs' pushes in vector lanes, then each parafoil's sums with its
+// additions in the scalar loop's order (all subtractions, i ascending, then
+// all additions, j ascending).
+
+struct Push {
+  vd w_x, w_y;   ///< P_ik (x_i − x_k) where in the cut-off (0 elsewhere)
+  vd near_sq;    ///< squared closest approach where in reach, else 1e60
+  vl close;      ///< in the cut-off
+};
+
+PFMC_SIMD_INLINE Push push(vl m, vd px, vd py, vd pz, vd qx, vd qy, vd qz, const PairParams& prm) {
+  const vd cut_sq = splat(prm.cutoff_sq_m2);
+  const double reach = 4.0 * prm.cutoff_sq_m2 * prm.lookahead_sq_s2;
+  const vd dp2 = (px * px + py * py) + pz * pz, dv2 = (qx * qx + qy * qy) + qz * qz;
+  // Out of reach within the look-ahead: |dp| > c + |dv| T, squared twice.
+  const vd excess = (dp2 - cut_sq) - dv2 * prm.lookahead_sq_s2;
+  m &= ~((excess > 0.0) & (excess * excess > reach * dv2));
+  const vd dot = (px * qx + py * qy) + pz * qz;
+  const vd tstar = select(dv2 > 1e-12, simd::clamp(-dot / dv2, vd{}, splat(prm.lookahead_s)), vd{});
+  const vd sx = px + qx * tstar, sy = py + qy * tstar, sz = pz + qz * tstar;
+  const vd d2 = (sx * sx + sy * sy) + sz * sz;
+  Push out{vd{}, vd{}, select(m, d2, splat(1e60)), m & ~(d2 > cut_sq)};
+  if (!simd::any(out.close)) return out;
+  // The horizontal direction of the push: at closest approach, else now,
+  // else across the relative velocity, else a fixed one.
+  vd hx = sx, hy = sy;
+  const vl m1 = (hx * hx + hy * hy) < 0.25;
+  hx = select(m1, px, hx);
+  hy = select(m1, py, hy);
+  const vl m2 = (hx * hx + hy * hy) < 0.25;
+  hx = select(m2, -qy, hx);
+  hy = select(m2, qx, hy);
+  vd h2 = hx * hx + hy * hy;
+  const vl m3 = h2 < 1e-12;
+  hx = select(m3, splat(1.0), hx);
+  hy = select(m3, vd{}, hy);
+  h2 = select(m3, splat(1.0), h2);
+  const vd d = simd::sqrt(d2);
+  const vd weight = 200.0 * simd::exp(d * (-1.5 / 13.5));  // repulsion_weight (core/formation.cpp), Eq. 23
+  const vd coef = weight * d / simd::sqrt(h2);
+  out.w_x = coef * hx;
+  out.w_y = coef * hy;
+  return out;
+}
+
+#if defined(__AVX512F__)
+// Up to six parafoils (fifteen pairs, two registers of pair lanes) the whole
+// kernel stays in registers: the pairs' inputs are permutations of the
+// parafoils' registers, and each parafoil's r-th term is a permutation of the
+// pairs' results. The tables are compile-time constants.
+constexpr int kMaxRegisterParafoils = 6;
+struct PairTables {
+  std::int64_t first[2][8]{}, second[2][8]{}, exists[2][8]{};  ///< per pair lane
+  std::int64_t term[7][8]{}, minus[7][8]{}, plus[7][8]{};      ///< per parafoil: its r-th pair and sign
+};
+constexpr PairTables pair_tables(int n) {
+  PairTables t{};
+  int s = 0;
+  for (int i = 0; i < n; ++i) {
+    for (int j = i + 1; j < n; ++j, ++s) {
+      t.first[s / 8][s % 8] = i;
+      t.second[s / 8][s % 8] = j;
+      t.exists[s / 8][s % 8] = -1;
+    }
+  }
+  for (int r = 0; r + 1 < n; ++r) {
+    for (int k = 0; k < n; ++k) {
+      const bool sub = r < k;  // (r, k), subtracted; else (k, r + 1), added
+      const int a = sub ? r : k, b = sub ? k : r + 1;
+      t.term[r][k] = a * n - a * (a + 1) / 2 + (b - a - 1);
+      (sub ? t.minus : t.plus)[r][k] = -1;
+    }
+  }
+  return t;
+}
+constexpr PairTables kPairTables[kMaxRegisterParafoils + 1] = {pair_tables(0), pair_tables(1), pair_tables(2),
+                                                               pair_tables(3), pair_tables(4), pair_tables(5),
+                                                               pair_tables(6)};
+
+void pairs_in_registers(const PairIo& io, const PairParams& prm) {
+  const int n = io.n_parafoils;
+  const __mmask8 km = static_cast<__mmask8>((1u << n) - 1u);
+  auto ld = [km](const double* p) { return __builtin_bit_cast(vd, _mm512_maskz_loadu_pd(km, p)); };
+  const vd px = ld(io.p_x_m), py = ld(io.p_y_m), pz = ld(io.p_z_m);
+  const vd vx = ld(io.v_x_mps), vy = ld(io.v_y_mps), vz = ld(io.v_z_mps);
+  const vl act = __builtin_bit_cast(vl, _mm512_maskz_loadu_epi64(km, io.active));
+  const PairTables& t = kPairTables[n];
+  Push p[2];
+  for (int c = 0; c < 2; ++c) {
+    const vl a = load_mask(t.first[c]), b = load_mask(t.second[c]);
+    const vl m = load_mask(t.exists[c]) & __builtin_shuffle(act, a) & __builtin_shuffle(act, b);
+    p[c] = push(m, __builtin_shuffle(px, a) - __builtin_shuffle(px, b), __builtin_shuffle(py, a) - __builtin_shuffle(py, b),
+                __builtin_shuffle(pz, a) - __builtin_shuffle(pz, b), __builtin_shuffle(vx, a) - __builtin_shuffle(vx, b),
+                __builtin_shuffle(vy, a) - __builtin_shuffle(vy, b), __builtin_shuffle(vz, a) - __builtin_shuffle(vz, b),
+                prm);
+  }
+  vd rx{}, ry{}, nearest = splat(1e60);
+  for (int r = 0; r + 1 < n; ++r) {
+    const vl src = load_mask(t.term[r]);
+    const vl close = __builtin_shuffle(p[0].close, p[1].close, src);
+    const vd tx = __builtin_shuffle(p[0].w_x, p[1].w_x, src), ty = __builtin_shuffle(p[0].w_y, p[1].w_y, src);
+    nearest = simd::min(nearest, __builtin_shuffle(p[0].near_sq, p[1].near_sq, src));  // std::min(nearest, d2)
+    const vl sub = close & load_mask(t.minus[r]), add = close & load_mask(t.plus[r]);
+    rx = select(sub, rx - tx, select(add, rx + tx, rx));
+    ry = select(sub, ry - ty, select(add, ry + ty, ry));
+  }
+  _mm512_mask_storeu_pd(io.rep_x_m, km, __builtin_bit_cast(__m512d, rx));
+  _mm512_mask_storeu_pd(io.rep_y_m, km, __builtin_bit_cast(__m512d, ry));
+  _mm512_mask_storeu_pd(io.nearest_sq_m2, km, __builtin_bit_cast(__m512d, nearest));
+}
+#endif
+
+void pairs(const PairIo& io, const PairParams& prm) {
+  const int n = io.n_parafoils, lanes = pair_lanes(n);
+#if defined(__AVX512F__)
+  if (n <= kMaxRegisterParafoils) {
+    pairs_in_registers(io, prm);
+    return;
+  }
+#endif
+  double* dpx = io.scratch;
+  double* dpy = dpx + lanes;
+  double* dpz = dpy + lanes;
+  double* dvx = dpz + lanes;
+  double* dvy = dvx + lanes;
+  double* dvz = dvy + lanes;
+  double* near_sq = dvz + lanes;
+  double* wx = near_sq + lanes;
+  double* wy = wx + lanes;
+  std::int64_t* valid = io.mask_scratch;
+  std::int64_t* close = valid + lanes;
+
+  int s = 0;
+  for (int i = 0; i < n; ++i) {
+    for (int j = i + 1; j < n; ++j, ++s) {
+      valid[s] = io.active[i] & io.active[j];
+      dpx[s] = io.p_x_m[i] - io.p_x_m[j];
+      dpy[s] = io.p_y_m[i] - io.p_y_m[j];
+      dpz[s] = io.p_z_m[i] - io.p_z_m[j];
+      dvx[s] = io.v_x_mps[i] - io.v_x_mps[j];
+      dvy[s] = io.v_y_mps[i] - io.v_y_mps[j];
+      dvz[s] = io.v_z_mps[i] - io.v_z_mps[j];
+    }
+  }
+  for (; s < lanes; ++s) {
+    valid[s] = 0;
+    dpx[s] = dpy[s] = dpz[s] = dvx[s] = dvy[s] = dvz[s] = 1.0;
+  }
+  for (int c = 0; c < lanes; c += simd::kLanes) {
+    const Push p = push(load_mask(valid + c), load(dpx + c), load(dpy + c), load(dpz + c), load(dvx + c),
+                        load(dvy + c), load(dvz + c), prm);
+    simd::store(near_sq + c, p.near_sq);
+    std::memcpy(close + c, &p.close, sizeof p.close);
+    simd::store(wx + c, p.w_x);
+    simd::store(wy + c, p.w_y);
+  }
+  for (int k = 0; k < n; ++k) {
+    double rx = 0.0, ry = 0.0, nearest = 1e60;
+    for (int i = 0; i < k; ++i) {
+      const int t = i * n - i * (i + 1) / 2 + (k - i - 1);
+      if (near_sq[t] < nearest) nearest = near_sq[t];  // std::min(nearest, d2)
+      if (close[t]) {
+        rx -= wx[t];
+        ry -= wy[t];
+      }
+    }
+    const int first = k * n - k * (k + 1) / 2;
+    for (int t = first; t < first + n - k - 1; ++t) {
+      if (near_sq[t] < nearest) nearest = near_sq[t];
+      if (close[t]) {
+        rx += wx[t];
+        ry += wy[t];
+      }
+    }
+    io.rep_x_m[k] = rx;
+    io.rep_y_m[k] = ry;
+    io.nearest_sq_m2[k] = nearest;
+  }
 }
 
 void sincos8(const double* x, double* s, double* c) {
-  vd vs, vc;
-  simd::sincos(load(x), vs, vc);
-  simd::store(s, vs);
-  simd::store(c, vc);
+  for (int k = 0; k < kWidth; k += simd::kLanes) {
+    vd vs, vc;
+    simd::sincos(load(x + k), vs, vc);
+    simd::store(s + k, vs);
+    simd::store(c + k, vc);
+  }
 }
-void atan8(const double* x, double* y) { simd::store(y, simd::atan(load(x))); }
-void atan2_8(const double* y, const double* x, double* r) { simd::store(r, simd::atan2(load(y), load(x))); }
-void exp8(const double* x, double* y) { simd::store(y, simd::exp(load(x))); }
+void atan8(const double* x, double* y) {
+  for (int k = 0; k < kWidth; k += simd::kLanes) simd::store(y + k, simd::atan(load(x + k)));
+}
+void atan2_8(const double* y, const double* x, double* r) {
+  for (int k = 0; k < kWidth; k += simd::kLanes) simd::store(r + k, simd::atan2(load(y + k), load(x + k)));
+}
+void exp8(const double* x, double* y) {
+  for (int k = 0; k < kWidth; k += simd::kLanes) simd::store(y + k, simd::exp(load(x + k)));
+}
 
 }  // namespace
 
 extern const Kernels kKernels;
-const Kernels kKernels{Isa::PFMC_LANES_ISA, &actuate, &sincos8, &atan8, &atan2_8, &exp8};
+const Kernels kKernels{Isa::PFMC_LANES_ISA, &actuate, &pairs, &sincos8, &atan8, &atan2_8, &exp8};
 
 }  // namespace pfmc::lanes::PFMC_LANES_ISA

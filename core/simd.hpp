@@ -1,5 +1,5 @@
 #pragma once
-// Eight doubles at a time, for core/lanes_kernels.cpp only. One lane is one
+// A register of doubles at a time (8, 4 or 2), for core/lanes_kernels.cpp only. One lane is one
 // parafoil; every function here does, lane by lane, exactly the IEEE
 // operations of its scalar counterpart in the same order (fastmath.hpp,
 // std::min/max/clamp), so a lane's bits equal the scalar code's. Branches
@@ -7,8 +7,8 @@
 // scalar code would have taken. Rare branches that leave the fast path
 // (arguments out of range, NaN) are finished lane by lane with the scalar code.
 //
-// The types are GCC vector extensions, lowered to whatever the translation
-// unit's instruction set offers (one zmm register, two ymm, four xmm). This
+// The types are GCC vector extensions of the translation unit's native width
+// (a zmm, ymm or xmm register). This
 // header is included by the kernel translation units alone, which are built
 // once per instruction set; everything in it has internal linkage so that
 // no inline function compiled for AVX-512 can be shared with baseline code.
@@ -26,9 +26,17 @@
 namespace pfmc::simd {
 namespace {
 
+// The native width: one register. (Wider GCC vectors on a narrower set are
+// lowered lane by lane in places, several times slower than scalar code.)
+#if defined(__AVX512F__)
 constexpr int kLanes = 8;
-using vd = double __attribute__((vector_size(64)));
-using vl = std::int64_t __attribute__((vector_size(64)));  ///< lane masks: −1 true, 0 false
+#elif defined(__AVX__)
+constexpr int kLanes = 4;
+#else
+constexpr int kLanes = 2;
+#endif
+using vd = double __attribute__((vector_size(8 * kLanes)));
+using vl = std::int64_t __attribute__((vector_size(8 * kLanes)));  ///< lane masks: −1 true, 0 false
 
 PFMC_SIMD_INLINE vd load(const double* p) {
   vd v;
@@ -49,35 +57,40 @@ PFMC_SIMD_INLINE vd max(vd a, vd b) { return a < b ? b : a; }
 PFMC_SIMD_INLINE vd clamp(vd v, vd lo, vd hi) { return v < lo ? lo : (hi < v ? hi : v); }
 PFMC_SIMD_INLINE vd abs(vd x) { return as_double(as_bits(x) & INT64_MAX); }
 
-PFMC_SIMD_INLINE bool any(vl m) {
+/// Bit l set where lane l of m is true. (Lanes are never read by subscript in
+/// the hot paths: a subscripted vector lives on the stack, and every use of it
+/// then goes through memory.)
+PFMC_SIMD_INLINE unsigned mask_bits(vl m) {
 #if defined(__AVX512F__)
   const __m512i v = __builtin_bit_cast(__m512i, m);
-  return _mm512_test_epi64_mask(v, v) != 0;
+  return _mm512_test_epi64_mask(v, v);
+#elif defined(__AVX__)
+  return static_cast<unsigned>(_mm256_movemask_pd(__builtin_bit_cast(__m256d, m)));
+#elif defined(__SSE2__)
+  return static_cast<unsigned>(_mm_movemask_pd(__builtin_bit_cast(__m128d, m)));
 #else
-  std::int64_t acc = 0;
-  for (int l = 0; l < kLanes; ++l) acc |= m[l];
-  return acc != 0;
+  std::int64_t a[kLanes];
+  std::memcpy(a, &m, sizeof a);
+  unsigned bits = 0;
+  for (int l = 0; l < kLanes; ++l) bits |= (a[l] != 0 ? 1u : 0u) << l;
+  return bits;
 #endif
+}
+PFMC_SIMD_INLINE bool any(vl m) { return mask_bits(m) != 0; }
+
+/// Calls f(l) for each set bit l, lowest first.
+template <class F>
+PFMC_SIMD_INLINE void for_each_lane(unsigned bits, F&& f) {
+  for (; bits != 0; bits &= bits - 1) f(__builtin_ctz(bits));
 }
 
 PFMC_SIMD_INLINE vd sqrt(vd x) {
 #if defined(__AVX512F__)
   return __builtin_bit_cast(vd, _mm512_sqrt_pd(__builtin_bit_cast(__m512d, x)));
 #elif defined(__AVX__)
-  __m256d h[2];
-  std::memcpy(h, &x, sizeof x);
-  h[0] = _mm256_sqrt_pd(h[0]);
-  h[1] = _mm256_sqrt_pd(h[1]);
-  vd r;
-  std::memcpy(&r, h, sizeof r);
-  return r;
+  return __builtin_bit_cast(vd, _mm256_sqrt_pd(__builtin_bit_cast(__m256d, x)));
 #elif defined(__SSE2__)
-  __m128d h[4];
-  std::memcpy(h, &x, sizeof x);
-  for (__m128d& q : h) q = _mm_sqrt_pd(q);
-  vd r;
-  std::memcpy(&r, h, sizeof r);
-  return r;
+  return __builtin_bit_cast(vd, _mm_sqrt_pd(__builtin_bit_cast(__m128d, x)));
 #else
   for (int l = 0; l < kLanes; ++l) x[l] = __builtin_sqrt(x[l]);
   return x;
@@ -116,7 +129,7 @@ PFMC_SIMD_INLINE vd kernel_cos(vd r) {
   const vd ar = abs(r);
   const vd near = 1.0 - (0.5 * z - p);
   // qx: |r|/4 cut to its high word, or 0.28125 above 0.78125 (see fastmath.hpp).
-  using vu = std::uint64_t __attribute__((vector_size(64)));
+  using vu = std::uint64_t __attribute__((vector_size(8 * kLanes)));
   const vu hi = ((__builtin_bit_cast(vu, ar) >> 32) - 0x00200000u) << 32;
   const vd qx = select(ar > 0.78125, splat(0.28125), __builtin_bit_cast(vd, hi));
   const vd far = (1.0 - qx) - ((0.5 * z - qx) - p);
@@ -138,14 +151,17 @@ PFMC_SIMD_INLINE void sincos(vd x, vd& s, vd& c) {
   const vd s0 = select(swap, cr, sr), c0 = select(swap, sr, cr);
   s = select((q & 2) != 0, -s0, s0);
   c = select((q == 1) | (q == 2), -c0, c0);
-  const vl out = ~(ax < 1.6e6);  // also NaN and ±inf
-  if (any(out)) {
-    for (int l = 0; l < kLanes; ++l) {
-      if (out[l]) {
-        s[l] = std::sin(x[l]);
-        c[l] = std::cos(x[l]);
-      }
-    }
+  if (const unsigned out = mask_bits(~(ax < 1.6e6))) [[unlikely]] {  // also NaN and ±inf
+    double xs[kLanes], ss[kLanes], cs[kLanes];
+    store(xs, x);
+    store(ss, s);
+    store(cs, c);
+    for_each_lane(out, [&](int l) {
+      ss[l] = std::sin(xs[l]);
+      cs[l] = std::cos(xs[l]);
+    });
+    s = load(ss);
+    c = load(cs);
   }
 }
 
@@ -180,11 +196,14 @@ PFMC_SIMD_INLINE vd atan2(vd y, vd x) {
   const vd a = atan(select(flat, y, x) / select(flat, x, y));
   const vd r_flat = select(x > 0.0, a, select(y >= 0.0, kPi + (a + kPiLo), -kPi + (a - kPiLo)));
   const vd r_steep = select(y > 0.0, kPio2 - a, -kPio2 - a);
-  vd r = select(flat, r_flat, r_steep);
-  const vl special = ~((ax > 0.0) & (ay > 0.0) & (ax < 1e300) & (ay < 1e300));
-  if (any(special)) {
-    for (int l = 0; l < kLanes; ++l)
-      if (special[l]) r[l] = std::atan2(y[l], x[l]);
+  const vd r = select(flat, r_flat, r_steep);
+  if (const unsigned special = mask_bits(~((ax > 0.0) & (ay > 0.0) & (ax < 1e300) & (ay < 1e300)))) [[unlikely]] {
+    double ys[kLanes], xs[kLanes], rs[kLanes];
+    store(ys, y);
+    store(xs, x);
+    store(rs, r);
+    for_each_lane(special, [&](int l) { rs[l] = std::atan2(ys[l], xs[l]); });
+    return load(rs);
   }
   return r;
 }
@@ -195,7 +214,6 @@ PFMC_SIMD_INLINE vd exp(vd x) {
   constexpr double P1 = 1.66666666666666019037e-01, P2 = -2.77777777770155933842e-03,
                    P3 = 6.61375632143793436117e-05, P4 = -1.65339022054652515390e-06,
                    P5 = 4.13813679705723846039e-08;
-  const vl out = ~(abs(x) < 708.0);
   vl kbits;
   const vd kd = trunc_small(x * kInvLn2 + select(x < 0.0, splat(-0.5), splat(0.5)), kbits);
   const vd hi = x - kd * kLn2Hi, lo = kd * kLn2Lo;
@@ -203,10 +221,13 @@ PFMC_SIMD_INLINE vd exp(vd x) {
   const vd z = r * r;
   const vd c = r - z * (P1 + z * (P2 + z * (P3 + z * (P4 + z * P5))));
   const vd er = 1.0 - ((lo - (r * c) / (2.0 - c)) - hi);
-  vd res = as_double(as_bits(er) + (kbits << 52));  // 2^k through the exponent field, modulo 2^64 as in the scalar code
-  if (any(out)) {
-    for (int l = 0; l < kLanes; ++l)
-      if (out[l]) res[l] = std::exp(x[l]);
+  const vd res = as_double(as_bits(er) + (kbits << 52));  // 2^k through the exponent field, modulo 2^64 as in the scalar code
+  if (const unsigned out = mask_bits(~(abs(x) < 708.0))) [[unlikely]] {  // also NaN and ±inf
+    double xs[kLanes], rs[kLanes];
+    store(xs, x);
+    store(rs, res);
+    for_each_lane(out, [&](int l) { rs[l] = std::exp(xs[l]); });
+    return load(rs);
   }
   return res;
 }

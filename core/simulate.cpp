@@ -93,7 +93,8 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
   std::vector<Vec2> v_svv_buf(n);    // the SVV resultant's direction flown at trim ground speed
   // The actuation stage runs in SIMD lanes, eight parafoils a block (core/lanes.hpp).
   const lanes::Kernels& kernels = lanes::kernels();
-  std::vector<lanes::ActuateBlock> act((n + lanes::kWidth - 1) / lanes::kWidth);
+  const int n_blocks = (n + lanes::kWidth - 1) / lanes::kWidth;
+  std::vector<lanes::ActuateBlock> act(n_blocks);
   for (int i = 0; i < static_cast<int>(act.size()) * lanes::kWidth; ++i) {
     // Lanes past the last parafoil copy parafoil 0 and stay inactive; their
     // inputs are set to values that keep every kernel on its fast path.
@@ -155,8 +156,27 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
   Vec2 v_d_dir(1.0, 0.0);  // unit direction of v_d
   const double cos_ref_step = std::cos(F.ref_turn_rate_rad_s * dt), sin_ref_step = std::sin(F.ref_turn_rate_rad_s * dt);
   const double cut_sq = F.repulsion_cutoff_m * F.repulsion_cutoff_m;
+  // The separation kernel's inputs and outputs, one entry per parafoil, and its scratch.
+  std::vector<std::int64_t> pair_active(n), pair_masks(2 * static_cast<std::size_t>(lanes::pair_lanes(n)));
+  std::vector<double> pair_p(3 * static_cast<std::size_t>(n)), pair_v(3 * static_cast<std::size_t>(n)),
+      pair_out(3 * static_cast<std::size_t>(n)), pair_scratch(9 * static_cast<std::size_t>(lanes::pair_lanes(n)));
+  lanes::PairIo pair_io;
+  pair_io.n_parafoils = n;
+  pair_io.active = pair_active.data();
+  pair_io.p_x_m = pair_p.data();
+  pair_io.p_y_m = pair_p.data() + n;
+  pair_io.p_z_m = pair_p.data() + 2 * n;
+  pair_io.v_x_mps = pair_v.data();
+  pair_io.v_y_mps = pair_v.data() + n;
+  pair_io.v_z_mps = pair_v.data() + 2 * n;
+  pair_io.rep_x_m = pair_out.data();
+  pair_io.rep_y_m = pair_out.data() + n;
+  pair_io.nearest_sq_m2 = pair_out.data() + 2 * n;
+  pair_io.scratch = pair_scratch.data();
+  pair_io.mask_scratch = pair_masks.data();
+  const lanes::PairParams pair_params{cut_sq, F.separation_lookahead_s,
+                                      F.separation_lookahead_s * F.separation_lookahead_s};
   const double sep_full_sq = F.separation_full_m * F.separation_full_m;
-  const double look_sq = F.separation_lookahead_s * F.separation_lookahead_s;
   const double collision_sq = sc.collision_distance_m * sc.collision_distance_m;
   const double near_miss_sq = sc.near_miss_distance_m * sc.near_miss_distance_m;
   double min_separation_sq = std::numeric_limits<double>::infinity();
@@ -293,39 +313,24 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
       guide(i, leader_up ? leader_traction(i) : traction_mps(sc.svv, x[i], aim[i]));
     }
 
-    // ---- separation: P_ik at the predicted closest approach ----------------
-    std::fill(rep.begin(), rep.end(), Vec2::Zero());
-    std::fill(nearest_sq.begin(), nearest_sq.end(), 1e60);
+    // ---- separation: P_ik at the predicted closest approach (SIMD lanes) --
+    // For each pair within reach the closest approach within the look-ahead;
+    // inside the cut-off, the push P_ik (x_i − x_k) along the horizontal
+    // direction of that approach (or of now, or across the relative velocity
+    // when the parafoils are stacked), Eq. 22–23.
     for (int i = 0; i < n; ++i) {
-      if (!airborne[i]) continue;
-      for (int j = i + 1; j < n; ++j) {
-        if (!airborne[j]) continue;
-        const Vec3 dp = st[i].p_m - st[j].p_m;
-        const Vec3 dv(v[i].x() - v[j].x(), v[i].y() - v[j].y(), vz[i] - vz[j]);
-        const double dp2 = dp.squaredNorm(), dv2 = dv.squaredNorm();
-        // Out of reach within the look-ahead, |dp| > c + |dv|·T, squared twice
-        // (both sides are non-negative) so that no root is taken.
-        const double excess = dp2 - cut_sq - dv2 * look_sq;
-        if (excess > 0.0 && excess * excess > 4.0 * cut_sq * look_sq * dv2) continue;
-        const double tstar = dv2 > 1e-12 ? std::clamp(-dp.dot(dv) / dv2, 0.0, F.separation_lookahead_s) : 0.0;
-        const Vec3 dstar = dp + dv * tstar;
-        const double d2 = dstar.squaredNorm();
-        nearest_sq[i] = std::min(nearest_sq[i], d2);
-        nearest_sq[j] = std::min(nearest_sq[j], d2);
-        if (d2 > cut_sq) continue;
-        const double d = std::sqrt(d2);
-        Vec2 hdir = dstar.head<2>();
-        if (hdir.squaredNorm() < 0.25) hdir = dp.head<2>();
-        if (hdir.squaredNorm() < 0.25) hdir = Vec2(-dv.y(), dv.x());
-        double h2 = hdir.squaredNorm();
-        if (h2 < 1e-12) {  // stacked and still: a fixed choice
-          hdir = Vec2(1.0, 0.0);
-          h2 = 1.0;
-        }
-        const Vec2 w = (repulsion_weight(d) * d / std::sqrt(h2)) * hdir;  // P_ik (x_i − x_k), Eq. 22–23
-        rep[i] += w;
-        rep[j] -= w;
-      }
+      pair_active[i] = airborne[i] ? -1 : 0;
+      pair_p[i] = st[i].p_m.x();
+      pair_p[n + i] = st[i].p_m.y();
+      pair_p[2 * n + i] = st[i].p_m.z();
+      pair_v[i] = v[i].x();
+      pair_v[n + i] = v[i].y();
+      pair_v[2 * n + i] = vz[i];
+    }
+    kernels.pairs(pair_io, pair_params);
+    for (int i = 0; i < n; ++i) {
+      rep[i] = Vec2(pair_out[i], pair_out[n + i]);
+      nearest_sq[i] = pair_out[2 * n + i];
     }
 
     // ---- control: Eq. 18 with limits and priorities (docs/model.md) --------

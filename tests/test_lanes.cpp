@@ -12,7 +12,10 @@
 #include <random>
 #include <vector>
 
+#include <algorithm>
+
 #include "core/fastmath.hpp"
+#include "core/formation.hpp"
 #include "core/lanes.hpp"
 #include "core/vehicle.hpp"
 
@@ -224,5 +227,110 @@ TEST(Lanes, ActuateEveryLaneMatchesTheScalarPipeline_Eq1_Eq3_Eq7_Eq8) {
     }
     EXPECT_GT(checked, 100000);
     EXPECT_GT(wrapped, 1000);  // the wrap's lane-by-lane path was taken
+  }
+}
+
+namespace {
+
+/// The separation loop as simulate() had it before the lanes, one pair at a time.
+void pairs_reference(int n, const std::vector<std::int64_t>& active, const std::vector<pfmc::Vec3>& p,
+                     const std::vector<pfmc::Vec3>& v, const pfmc::lanes::PairParams& prm, std::vector<pfmc::Vec2>& rep,
+                     std::vector<double>& nearest_sq) {
+  rep.assign(n, pfmc::Vec2::Zero());
+  nearest_sq.assign(n, 1e60);
+  const double cut_sq = prm.cutoff_sq_m2, look_sq = prm.lookahead_sq_s2;
+  for (int i = 0; i < n; ++i) {
+    if (!active[i]) continue;
+    for (int j = i + 1; j < n; ++j) {
+      if (!active[j]) continue;
+      const pfmc::Vec3 dp = p[i] - p[j], dv = v[i] - v[j];
+      const double dp2 = dp.squaredNorm(), dv2 = dv.squaredNorm();
+      const double excess = dp2 - cut_sq - dv2 * look_sq;
+      if (excess > 0.0 && excess * excess > 4.0 * cut_sq * look_sq * dv2) continue;
+      const double tstar = dv2 > 1e-12 ? std::clamp(-dp.dot(dv) / dv2, 0.0, prm.lookahead_s) : 0.0;
+      const pfmc::Vec3 dstar = dp + dv * tstar;
+      const double d2 = dstar.squaredNorm();
+      nearest_sq[i] = std::min(nearest_sq[i], d2);
+      nearest_sq[j] = std::min(nearest_sq[j], d2);
+      if (d2 > cut_sq) continue;
+      const double d = std::sqrt(d2);
+      pfmc::Vec2 hdir = dstar.head<2>();
+      if (hdir.squaredNorm() < 0.25) hdir = dp.head<2>();
+      if (hdir.squaredNorm() < 0.25) hdir = pfmc::Vec2(-dv.y(), dv.x());
+      double h2 = hdir.squaredNorm();
+      if (h2 < 1e-12) {
+        hdir = pfmc::Vec2(1.0, 0.0);
+        h2 = 1.0;
+      }
+      const pfmc::Vec2 w = (pfmc::repulsion_weight(d) * d / std::sqrt(h2)) * hdir;
+      rep[i] += w;
+      rep[j] -= w;
+    }
+  }
+}
+
+}  // namespace
+
+// Every formation size up to twelve (the AVX-512 build keeps up to six in
+// registers and takes the general path above), parafoils landed at random,
+// and clusters tight enough to reach every fallback direction.
+TEST(Lanes, PairsMatchTheOnePairAtATimeLoop_Eq22_Eq23) {
+  const pfmc::lanes::PairParams prm{150.0 * 150.0, 4.0, 16.0};
+  for (const Kernels* k : available()) {
+    SCOPED_TRACE(pfmc::lanes::isa_name(k->isa));
+    std::mt19937_64 rng(3);
+    std::uniform_real_distribution<double> u01(0.0, 1.0);
+    int pushes = 0, stacked = 0;
+    for (int trial = 0; trial < 6000; ++trial) {
+      const int n = 2 + trial % 11;
+      const double spread = trial % 5 == 0 ? 0.4 : trial % 5 == 1 ? 400.0 : 80.0;
+      std::vector<std::int64_t> active(n);
+      std::vector<pfmc::Vec3> p(n), v(n);
+      for (int i = 0; i < n; ++i) {
+        active[i] = u01(rng) < 0.85 ? -1 : 0;
+        p[i] = pfmc::Vec3(spread * u01(rng), spread * u01(rng), 1000.0 + 0.1 * spread * u01(rng));
+        v[i] = trial % 7 == 0 ? pfmc::Vec3(10.0, 0.0, -4.0)  // all alike: dv = 0
+                              : pfmc::Vec3(8.0 + 6.0 * u01(rng), 4.0 * u01(rng) - 2.0, -3.0 - 2.0 * u01(rng));
+      }
+      if (trial % 11 == 3 && n > 1) p[1] = p[0];  // exactly stacked
+      std::vector<double> px(n), py(n), pz(n), vx(n), vy(n), vz(n), rx(n, -9.0), ry(n, -9.0), near(n, -9.0);
+      for (int i = 0; i < n; ++i) {
+        px[i] = p[i].x();
+        py[i] = p[i].y();
+        pz[i] = p[i].z();
+        vx[i] = v[i].x();
+        vy[i] = v[i].y();
+        vz[i] = v[i].z();
+      }
+      std::vector<double> scratch(9 * static_cast<std::size_t>(pfmc::lanes::pair_lanes(n)));
+      std::vector<std::int64_t> masks(2 * static_cast<std::size_t>(pfmc::lanes::pair_lanes(n)));
+      pfmc::lanes::PairIo io;
+      io.n_parafoils = n;
+      io.active = active.data();
+      io.p_x_m = px.data();
+      io.p_y_m = py.data();
+      io.p_z_m = pz.data();
+      io.v_x_mps = vx.data();
+      io.v_y_mps = vy.data();
+      io.v_z_mps = vz.data();
+      io.rep_x_m = rx.data();
+      io.rep_y_m = ry.data();
+      io.nearest_sq_m2 = near.data();
+      io.scratch = scratch.data();
+      io.mask_scratch = masks.data();
+      k->pairs(io, prm);
+      std::vector<pfmc::Vec2> rep;
+      std::vector<double> nearest;
+      pairs_reference(n, active, p, v, prm, rep, nearest);
+      for (int i = 0; i < n; ++i) {
+        ASSERT_TRUE(same(rep[i].x(), rx[i])) << "trial " << trial << " n " << n << " parafoil " << i;
+        ASSERT_TRUE(same(rep[i].y(), ry[i])) << "trial " << trial << " n " << n << " parafoil " << i;
+        ASSERT_TRUE(same(nearest[i], near[i])) << "trial " << trial << " n " << n << " parafoil " << i;
+        if (rep[i].x() != 0.0) ++pushes;
+        if (active[i] && nearest[i] < 0.25) ++stacked;
+      }
+    }
+    EXPECT_GT(pushes, 10000);
+    EXPECT_GT(stacked, 500);  // the fallback directions were needed
   }
 }
