@@ -265,7 +265,8 @@ json build_report(const std::string& dir, const ExecutionInfo& exec) {
                        {"start_time_utc", exec.start_time_utc},
                        {"wall_time_s", exec.wall_time_s},
                        {"runs_simulated", exec.runs_simulated},
-                       {"simulations_per_s", exec.wall_time_s > 0 ? static_cast<double>(exec.runs_simulated) / exec.wall_time_s : 0.0}};
+                       {"simulations_per_s", exec.wall_time_s > 0 ? static_cast<double>(exec.runs_simulated) / exec.wall_time_s : 0.0},
+                       {"step_loop_isa", exec.step_loop_isa}};
   rep["provenance"] = prov;
   return rep;
 }

@@ -16,6 +16,7 @@ struct ExecutionInfo {
   std::string start_time_utc;
   double wall_time_s = 0.0;
   std::uint64_t runs_simulated = 0;  ///< (run, case) simulations by this execution (not resumed)
+  std::string step_loop_isa;         ///< instruction set of the step loop's lanes (core/lanes.hpp)
 };
 
 /// Reads dir/runs.jsonl and returns the report. Throws std::runtime_error if

@@ -22,6 +22,7 @@
 #include "analysis/report.hpp"
 #include "analysis/stats.hpp"
 #include "montecarlo/sweep.hpp"
+#include "core/lanes.hpp"
 #include "core/simulate.hpp"
 #include "montecarlo/campaign.hpp"
 #include "montecarlo/config.hpp"
@@ -125,6 +126,7 @@ int run_runner(const pfmc::Campaign& c, const std::string& out, const pfmc::Runn
   ex.threads = opt.threads > 0 ? opt.threads : static_cast<int>(std::thread::hardware_concurrency());
   ex.wall_time_s = res.wall_time_s;
   ex.runs_simulated = (res.runs_done - res.runs_resumed) * c.cases.size();
+  ex.step_loop_isa = pfmc::lanes::isa_name(pfmc::lanes::kernels().isa);
   return kExitOk;
 }
 
@@ -504,7 +506,8 @@ int main(int argc, char** argv) {
     const json prov = pfmc::static_provenance();
     app.set_version_flag("--version", "pfmc " + prov["pfmc_version"].get<std::string>() + " (commit " +
                                           prov["git_commit"].get<std::string>() + ", model " +
-                                          prov["model_hash"].get<std::string>() + ")");
+                                          prov["model_hash"].get<std::string>() + ", step loop " +
+                                          pfmc::lanes::isa_name(pfmc::lanes::kernels().isa) + ")");
   }
 
   std::string validate_file;

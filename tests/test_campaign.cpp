@@ -16,6 +16,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "core/lanes.hpp"
 #include "montecarlo/campaign.hpp"
 #include "montecarlo/dispersion.hpp"
 #include "test_util.hpp"
@@ -90,6 +91,30 @@ TEST(Seeding, SameBytesForOneAndTwoThreadsAndForAResumedSplit) {
   EXPECT_EQ(slurp(d / "split/runs.jsonl"), ref);
   EXPECT_TRUE(report_without_execution(d / "t2") == report_without_execution(d / "t1"));
   EXPECT_TRUE(report_without_execution(d / "split") == report_without_execution(d / "t1"));
+}
+
+TEST(Seeding, SameBytesOnEveryInstructionSetOfTheStepLoop) {
+  const fs::path d = scratch();
+  const fs::path cfg = write_campaign(d, small_campaign(9, 16));
+  std::string ref;
+  for (const char* isa : {"avx512", "avx2", "generic"}) {
+    ::setenv("PFMC_SIMD", isa, 1);  // the child pfmc inherits it
+    const int code = run("campaign " + cfg.string() + " --no-figures --threads 2 --out " + (d / isa).string(), d);
+    ::unsetenv("PFMC_SIMD");
+    ASSERT_EQ(code, 0) << isa;
+    const json rep = json::parse(slurp(d / isa / "report.json"));
+    const std::string ran = rep["provenance"]["execution"]["step_loop_isa"];
+    bool runnable = false;
+    for (pfmc::lanes::Isa i : {pfmc::lanes::Isa::generic, pfmc::lanes::Isa::avx2, pfmc::lanes::Isa::avx512}) {
+      if (std::string(pfmc::lanes::isa_name(i)) == isa) runnable = pfmc::lanes::kernels_for(i) != nullptr;
+    }
+    if (runnable) {
+      EXPECT_EQ(ran, isa);
+    }
+    if (ref.empty()) ref = slurp(d / isa / "runs.jsonl");
+    EXPECT_EQ(slurp(d / isa / "runs.jsonl"), ref) << isa;
+  }
+  EXPECT_GT(std::count(ref.begin(), ref.end(), '\n'), 32);
 }
 
 TEST(Seeding, ResumeDropsATornLastLineAndEndsWithTheSameBytes) {
