@@ -4,6 +4,7 @@
 #include <cstdlib>
 
 #include "core/lanes.hpp"
+#include "core/vehicle.hpp"
 #include "core/simulate.hpp"
 #include "montecarlo/config.hpp"
 
@@ -51,17 +52,26 @@ void BM_ActuateKernel(benchmark::State& state) {
   const auto* k = kernels_arg(state);
   if (!k) return;
   pfmc::lanes::ActuateBlock b{};
+  pfmc::VehicleParams vp;
+  vp.response_time_s = 1.0;
+  vp.min_airspeed_mps = 10.0;
+  vp.max_airspeed_mps = 16.0;
+  vp.max_turn_rate_rad_s = 0.35;
+  vp.max_gamma_rate_rad_s = 0.1;
+  vp.max_airspeed_rate_mps2 = 1.0;
+  const pfmc::VehicleLimits lim(vp);
   for (int l = 0; l < pfmc::lanes::kWidth; ++l) {
-    b.horizon_s[l] = 1.0;
-    b.inv_response_time_s[l] = 1.0;
-    b.tan_gamma_steep[l] = -0.5;
-    b.tan_gamma_shallow[l] = -0.25;
-    b.min_airspeed_mps[l] = 10.0;
-    b.max_airspeed_mps[l] = 16.0;
-    b.max_turn_accel_mps2[l] = 5.0;
-    b.max_turn_rate_rad_s[l] = 0.35;
-    b.max_gamma_rate_rad_s[l] = 0.1;
-    b.max_airspeed_rate_mps2[l] = 1.0;
+    b.limits[l] = &lim;
+    b.horizon_s[l] = vp.response_time_s;
+    b.inv_response_time_s[l] = lim.inv_response_time_s;
+    b.tan_gamma_steep[l] = lim.tan_gamma_steep;
+    b.tan_gamma_shallow[l] = lim.tan_gamma_shallow;
+    b.min_airspeed_mps[l] = vp.min_airspeed_mps;
+    b.max_airspeed_mps[l] = vp.max_airspeed_mps;
+    b.max_turn_accel_mps2[l] = lim.max_turn_accel_mps2;
+    b.max_turn_rate_rad_s[l] = vp.max_turn_rate_rad_s;
+    b.max_gamma_rate_rad_s[l] = vp.max_gamma_rate_rad_s;
+    b.max_airspeed_rate_mps2[l] = vp.max_airspeed_rate_mps2;
     b.active[l] = l < 6 ? -1 : 0;
     b.v_x_mps[l] = 10.0 + l;
     b.v_y_mps[l] = 3.0 - l;

@@ -1,11 +1,11 @@
-# The lane kernels, built once per instruction set (core/lanes.hpp). No FMA in
+# The lane kernels, built once per vector instruction set (core/lanes.hpp);
+# the generic set is the scalar code (lanes_scalar.cpp). No FMA in
 # any of them: -ffp-contract=off (top level) and no -mfma, so that every build
 # rounds like the scalar code.
-set(PFMC_LANES_FLAGS_generic "")
 set(PFMC_LANES_FLAGS_avx2 -mavx2)
 set(PFMC_LANES_FLAGS_avx512 -mavx512f -mavx512dq -mavx512vl -mavx512bw)
 set(PFMC_LANES_OBJECTS "")
-foreach(isa generic avx2 avx512)
+foreach(isa avx2 avx512)
   add_library(pfmc_lanes_${isa} OBJECT lanes_kernels.cpp)
   target_include_directories(pfmc_lanes_${isa} PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_definitions(pfmc_lanes_${isa} PRIVATE PFMC_LANES_ISA=${isa})
@@ -24,6 +24,7 @@ add_library(pfmc_core
   wind.cpp
   energy.cpp
   lanes.cpp
+  lanes_scalar.cpp
   simulate.cpp
   ${PFMC_LANES_OBJECTS}
 )

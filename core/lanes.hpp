@@ -4,14 +4,19 @@
 // scatters the results back; a run with more than eight parafoils uses
 // several blocks.
 //
-// Each kernel is built three times, for baseline x86-64 (SSE2), AVX2 and
-// AVX-512, and lane_kernels() picks the widest the processor runs. Every
-// build does each lane's IEEE operations in the scalar code's order, with no
-// FMA contraction, so all three give the scalar functions' bits
-// (tests/test_lanes.cpp) and a run's record does not depend on the machine
-// (tests/test_reproduce.cpp runs under each).
+// Each kernel is built for AVX-512 and for AVX2 (core/lanes_kernels.cpp),
+// and once more as the plain scalar code for other processors
+// (core/lanes_scalar.cpp, "generic"); kernels() picks the widest the
+// processor runs. The vector builds do each lane's IEEE operations in the
+// scalar code's order, with no FMA contraction, so all three give the scalar
+// functions' bits (tests/test_lanes.cpp) and a run's record does not depend
+// on the machine (tests/test_reproduce.cpp runs under each).
 
 #include <cstdint>
+
+namespace pfmc {
+struct VehicleLimits;
+}
 
 namespace pfmc::lanes {
 
@@ -27,6 +32,7 @@ struct alignas(64) ActuateBlock {
   double min_airspeed_mps[kWidth], max_airspeed_mps[kWidth];
   double max_turn_accel_mps2[kWidth], max_turn_rate_rad_s[kWidth];
   double max_gamma_rate_rad_s[kWidth], max_airspeed_rate_mps2[kWidth];
+  const VehicleLimits* limits[kWidth];  ///< the same as one struct, for the scalar (generic) build
   // Inputs of this step.
   std::int64_t active[kWidth];       ///< −1: airborne, 0: leave this lane untouched
   double v_x_mps[kWidth], v_y_mps[kWidth];          ///< ground velocity

@@ -7,7 +7,7 @@
 #include "core/simd.hpp"
 
 #ifndef PFMC_LANES_ISA
-#error "PFMC_LANES_ISA must name the instruction set (generic, avx2, avx512)"
+#error "PFMC_LANES_ISA must name the instruction set (avx2, avx512)"
 #endif
 
 namespace pfmc {

@@ -1,5 +1,5 @@
 #pragma once
-// A register of doubles at a time (8, 4 or 2), for core/lanes_kernels.cpp only. One lane is one
+// A register of doubles at a time (8 or 4), for core/lanes_kernels.cpp only. One lane is one
 // parafoil; every function here does, lane by lane, exactly the IEEE
 // operations of its scalar counterpart in the same order (fastmath.hpp,
 // std::min/max/clamp), so a lane's bits equal the scalar code's. Branches
@@ -8,7 +8,7 @@
 // (arguments out of range, NaN) are finished lane by lane with the scalar code.
 //
 // The types are GCC vector extensions of the translation unit's native width
-// (a zmm, ymm or xmm register). This
+// (a zmm or ymm register). This
 // header is included by the kernel translation units alone, which are built
 // once per instruction set; everything in it has internal linkage so that
 // no inline function compiled for AVX-512 can be shared with baseline code.
@@ -17,9 +17,7 @@
 #include <cstdint>
 #include <cstring>
 
-#if defined(__x86_64__)
 #include <immintrin.h>
-#endif
 
 #define PFMC_SIMD_INLINE static inline __attribute__((always_inline))
 
@@ -30,10 +28,10 @@ namespace {
 // lowered lane by lane in places, several times slower than scalar code.)
 #if defined(__AVX512F__)
 constexpr int kLanes = 8;
-#elif defined(__AVX__)
+#elif defined(__AVX2__)
 constexpr int kLanes = 4;
 #else
-constexpr int kLanes = 2;
+#error "core/simd.hpp is for the AVX2 and AVX-512 builds; the generic build is scalar (core/lanes_scalar.cpp)"
 #endif
 using vd = double __attribute__((vector_size(8 * kLanes)));
 using vl = std::int64_t __attribute__((vector_size(8 * kLanes)));  ///< lane masks: −1 true, 0 false
@@ -64,16 +62,8 @@ PFMC_SIMD_INLINE unsigned mask_bits(vl m) {
 #if defined(__AVX512F__)
   const __m512i v = __builtin_bit_cast(__m512i, m);
   return _mm512_test_epi64_mask(v, v);
-#elif defined(__AVX__)
-  return static_cast<unsigned>(_mm256_movemask_pd(__builtin_bit_cast(__m256d, m)));
-#elif defined(__SSE2__)
-  return static_cast<unsigned>(_mm_movemask_pd(__builtin_bit_cast(__m128d, m)));
 #else
-  std::int64_t a[kLanes];
-  std::memcpy(a, &m, sizeof a);
-  unsigned bits = 0;
-  for (int l = 0; l < kLanes; ++l) bits |= (a[l] != 0 ? 1u : 0u) << l;
-  return bits;
+  return static_cast<unsigned>(_mm256_movemask_pd(__builtin_bit_cast(__m256d, m)));
 #endif
 }
 PFMC_SIMD_INLINE bool any(vl m) { return mask_bits(m) != 0; }
@@ -87,13 +77,8 @@ PFMC_SIMD_INLINE void for_each_lane(unsigned bits, F&& f) {
 PFMC_SIMD_INLINE vd sqrt(vd x) {
 #if defined(__AVX512F__)
   return __builtin_bit_cast(vd, _mm512_sqrt_pd(__builtin_bit_cast(__m512d, x)));
-#elif defined(__AVX__)
-  return __builtin_bit_cast(vd, _mm256_sqrt_pd(__builtin_bit_cast(__m256d, x)));
-#elif defined(__SSE2__)
-  return __builtin_bit_cast(vd, _mm_sqrt_pd(__builtin_bit_cast(__m128d, x)));
 #else
-  for (int l = 0; l < kLanes; ++l) x[l] = __builtin_sqrt(x[l]);
-  return x;
+  return __builtin_bit_cast(vd, _mm256_sqrt_pd(__builtin_bit_cast(__m256d, x)));
 #endif
 }
 

@@ -95,14 +95,18 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
   const lanes::Kernels& kernels = lanes::kernels();
   const int n_blocks = (n + lanes::kWidth - 1) / lanes::kWidth;
   std::vector<lanes::ActuateBlock> act(n_blocks);
+  std::vector<VehicleLimits> limits;
+  limits.reserve(n);
+  for (int i = 0; i < n; ++i) limits.emplace_back(in.vehicles[i]);
   for (int i = 0; i < static_cast<int>(act.size()) * lanes::kWidth; ++i) {
     // Lanes past the last parafoil copy parafoil 0 and stay inactive; their
     // inputs are set to values that keep every kernel on its fast path.
     const int src = i < n ? i : 0;
     const VehicleParams& vp = in.vehicles[src];
-    const VehicleLimits lim(vp);
+    const VehicleLimits& lim = limits[i < n ? i : 0];
     lanes::ActuateBlock& b = act[i / lanes::kWidth];
     const int l = i % lanes::kWidth;
+    b.limits[l] = &lim;
     b.horizon_s[l] = vp.response_time_s;
     b.inv_response_time_s[l] = lim.inv_response_time_s;
     b.tan_gamma_steep[l] = lim.tan_gamma_steep;

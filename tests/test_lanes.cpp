@@ -147,6 +147,8 @@ TEST(Lanes, ActuateEveryLaneMatchesTheScalarPipeline_Eq1_Eq3_Eq7_Eq8) {
     for (int trial = 0; trial < 20000; ++trial) {
       pfmc::lanes::ActuateBlock b{};
       std::vector<pfmc::VehicleParams> vp(kWidth);
+      std::vector<pfmc::VehicleLimits> limits;
+      limits.reserve(kWidth);
       std::vector<pfmc::VehicleState> st(kWidth);
       std::vector<pfmc::Vec2> v(kWidth), u(kWidth), w(kWidth);
       std::vector<double> tg(kWidth);
@@ -161,7 +163,8 @@ TEST(Lanes, ActuateEveryLaneMatchesTheScalarPipeline_Eq1_Eq3_Eq7_Eq8) {
         p.max_airspeed_rate_mps2 = in(0.2, 3.0);
         p.steep_glide_ratio = in(1.0, 2.5);
         p.shallow_glide_ratio = p.steep_glide_ratio + in(0.5, 3.0);
-        const pfmc::VehicleLimits lim(p);
+        const pfmc::VehicleLimits& lim = limits.emplace_back(p);
+        b.limits[l] = &lim;
         b.horizon_s[l] = p.response_time_s;
         b.inv_response_time_s[l] = lim.inv_response_time_s;
         b.tan_gamma_steep[l] = lim.tan_gamma_steep;
