@@ -192,3 +192,48 @@ TEST(CliUsage, UnknownCommandOrMissingArgumentExitsTwo) {
   EXPECT_EQ(run("", d).code, 2);
   EXPECT_EQ(run("--help", d).code, 0);
 }
+
+// Formations of other sizes than the paper's six take the lane kernels'
+// other paths: fewer lanes than a register (3), more parafoils than the
+// AVX-512 pair kernel keeps in registers (7), more than one block of eight
+// (10). Every instruction set must write the same bytes as the scalar build.
+TEST(CliSimulate, EveryFormationSizeWritesTheSameBytesOnEveryInstructionSet) {
+  const fs::path d = scratch();
+  const json paper = json::parse(slurp(kPaper));
+  for (const int n : {3, 7, 10}) {
+    json sc = paper;
+    json& pf = sc["parafoils"];
+    json& off = sc["formation"]["offsets_m"];
+    pf.erase(pf.begin() + std::min<int>(n, 6), pf.end());
+    off.erase(off.begin() + std::min<int>(n, 6), off.end());
+    json edges = json::array();
+    for (const json& e : sc["formation"]["edges"])
+      if (e["to"].get<int>() < n && e["from"].get<int>() < n) edges.push_back(e);
+    for (int i = 6; i < n; ++i) {
+      pf.push_back({{"release_m", {400.0 + 160.0 * (i - 6), 2100.0, 2000.0}}, {"heading_deg", -120.0}});
+      off.push_back({-50.0 * (i - 5), 60.0});
+      edges.push_back({{"to", i}, {"from", 0}, {"weight", 1.0}});
+    }
+    sc["formation"]["edges"] = edges;
+    const fs::path cfg = d / ("n" + std::to_string(n) + ".json");
+    std::ofstream(cfg) << sc.dump(2);
+    std::string summary, trajectory;
+    for (const char* isa : {"generic", "avx2", "avx512"}) {
+      const fs::path out = d / (std::to_string(n) + isa);
+      ::setenv("PFMC_SIMD", isa, 1);
+      const Result r = run("simulate " + cfg.string() + " --gusts strong --seed 5 --out " + out.string(), d);
+      ::unsetenv("PFMC_SIMD");
+      ASSERT_EQ(r.code, 0) << n << " parafoils, " << isa << ": " << r.err;
+      if (summary.empty()) {
+        summary = slurp(out / "summary.json");
+        trajectory = slurp(out / "trajectory.csv");
+        const json s = json::parse(summary);
+        EXPECT_EQ(s["landing_error_m"].size(), static_cast<std::size_t>(n));
+        EXPECT_NE(s["status"], "numerical_failure");
+        EXPECT_GT(s["steps"].get<int>(), 1000);
+      }
+      EXPECT_EQ(slurp(out / "summary.json"), summary) << n << " parafoils, " << isa;
+      EXPECT_EQ(slurp(out / "trajectory.csv"), trajectory) << n << " parafoils, " << isa;
+    }
+  }
+}
