@@ -55,47 +55,140 @@ bool finite(const VehicleState& s) {
   return sum - sum == 0.0;
 }
 
-}  // namespace
+/// One run's whole state, stepped stage by stage (sense → guide → separation
+/// → control → actuate → integrate and events). Everything the loop touches
+/// is allocated by the constructor.
+class Run {
+ public:
+  Run(const Scenario& sc, const RunInputs& in, StepObserver* observer);
+  Run(const Run&) = delete;
+  Run& operator=(const Run&) = delete;
 
-RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observer) {
-  const int n = sc.n_parafoils;
-  const double dt = sc.dt_s;
-  const FormationParams& F = sc.formation;
-  const TerrainParams& terrain = in.terrain;
-  const int n_peaks = static_cast<int>(terrain.peaks.size());
-  const double h0 = terrain.base_m;
-  const Graph graph = Graph::build(n, F.edges);
-  const ObstacleFinder obstacles(terrain);
-  const TerrainBound terrain_bound(terrain);
-  const double terrain_slope = terrain_bound.slope_bound();
-  const double tan_plan = -1.0 / sc.energy.planning_glide_ratio;
-  const double cos_plan = 1.0 / std::sqrt(1.0 + tan_plan * tan_plan);
-  const double obstacle_reach_m = sc.svv.buffer_m;
+  /// Starts step k; false once the run is over (nothing left airborne, a
+  /// numerical failure, or the time limit).
+  bool begin_step() {
+    t = static_cast<double>(k) * dt;
+    return !(n_airborne == 0 || failed) && t < sc.time_limit_s;
+  }
+  void sense();
+  void guide();
+  void separation();
+  void control();
+  void actuate();
+  void integrate();  ///< also ends the step
+  RunResult finish();
 
-  // Everything the loop touches is allocated here, once.
-  std::vector<VehicleState> st(n);
-  std::vector<char> airborne(n, 1);
-  std::vector<Vec2> x(n), v(n), wind(n), wind_est(n), gust(n), aim(n), land_off(n), u(n);
-  std::vector<Vec3> va(n);  // air velocity (Eq. 1 without wind), refreshed after each actuation
-  std::vector<double> va_h(n);  // its horizontal magnitude V cos γ [m/s]
-  std::vector<double> terrain_skip_m(n, -1.0);  // flight the terrain test may still skip, in bound metres
+ private:
+  const Scenario& sc;
+  const RunInputs& in;
+  StepObserver* observer;
+  const int n;
+  const double dt;
+  const FormationParams& F;
+  const TerrainParams& terrain;
+  const int n_peaks;
+  const double h0;
+  const Graph graph;
+  const ObstacleFinder obstacles;
+  const TerrainBound terrain_bound;
+  const double terrain_slope;
+  const double tan_plan;
+  const double cos_plan;
+  const double obstacle_reach_m;
+
+  std::vector<VehicleState> st;
+  std::vector<char> airborne;
+  std::vector<Vec2> x, v, wind, wind_est, gust, aim, land_off, u;
+  std::vector<Vec3> va;          // air velocity (Eq. 1 without wind), refreshed after each actuation
+  std::vector<double> va_h;      // its horizontal magnitude V cos γ [m/s]
+  std::vector<double> terrain_skip_m;  // flight the terrain test may still skip, in bound metres
   // nearest_sq: squared predicted closest approach to anyone [m²]; distances are
   // compared squared throughout, as square roots were the step's bottleneck.
-  std::vector<double> vz(n), height_agl(n), avoid_w(n), nearest_sq(n);
-  std::vector<Obstacle> obs_buf(static_cast<std::size_t>(n) * std::max(n_peaks, 1));
-  std::vector<int> n_obs(n);
-  std::vector<SvvField> field(n);
-  std::vector<Vec2> rep(n);  // Σ_k P_ik (x_i − x_k) at the predicted closest approach
-  std::vector<unsigned char> peak_active(std::max(n_peaks, 1));
-  std::vector<unsigned char> in_collision(static_cast<std::size_t>(n) * n, 0), in_near(static_cast<std::size_t>(n) * n, 0);
-  std::vector<Phase> phase(n);
-  std::vector<double> tan_gamma(n);  // glide-slope command tan γ_cmd
-  std::vector<Vec2> v_svv_buf(n);    // the SVV resultant's direction flown at trim ground speed
-  // The actuation stage runs in SIMD lanes, eight parafoils a block (core/lanes.hpp).
-  const lanes::Kernels& kernels = lanes::kernels();
-  const int n_blocks = (n + lanes::kWidth - 1) / lanes::kWidth;
-  std::vector<lanes::ActuateBlock> act(n_blocks);
+  std::vector<double> vz, height_agl, avoid_w, nearest_sq;
+  std::vector<Obstacle> obs_buf;
+  std::vector<int> n_obs;
+  std::vector<SvvField> field;
+  std::vector<Vec2> rep;         // Σ_k P_ik (x_i − x_k) at the predicted closest approach
+  std::vector<unsigned char> peak_active;
+  std::vector<unsigned char> in_collision, in_near;
+  std::vector<Phase> phase;
+  std::vector<double> tan_gamma;  // glide-slope command tan γ_cmd
+  std::vector<Vec2> v_svv_buf;    // the SVV resultant's direction flown at trim ground speed
+  // The actuation and separation stages run in SIMD lanes (core/lanes.hpp).
+  const lanes::Kernels& kernels;
+  std::vector<lanes::ActuateBlock> act;
   std::vector<VehicleLimits> limits;
+  std::vector<std::int64_t> pair_active, pair_masks;
+  std::vector<double> pair_p, pair_v, pair_out, pair_scratch;
+  lanes::PairIo pair_io;
+  lanes::PairParams pair_params{};
+
+  RunResult r;
+  double aim_z = 0.0;
+  MeanWindField mean_wind;
+  Vec2 forecast_wind = Vec2::Zero();
+  EnergyPlan plan;
+  Phase leader_phase = Phase::homing;
+  GustGenerator gusts;
+  double est_gain = 0.0;
+
+  Vec2 v_d_prev = Vec2::Zero();
+  Vec2 v_d_dir = Vec2(1.0, 0.0);  // unit direction of v_d
+  double cos_ref_step = 1.0, sin_ref_step = 0.0;
+  double cut_sq = 0.0, sep_full_sq = 0.0, collision_sq = 0.0, near_miss_sq = 0.0;
+  double min_separation_sq = std::numeric_limits<double>::infinity();
+  bool have_v_d_prev = false;
+  double formation_sq_sum = 0.0;
+  std::int64_t formation_count = 0;
+  double last_unformed_time = 0.0;
+  bool failed = false;
+  int n_airborne = 0;
+  double t = 0.0;
+  std::int64_t k = 0;
+
+  // Set by one stage of a step, read by later ones.
+  bool leader_up = false;
+  double h_lead = 0.0;
+  Vec2 v_d = Vec2::Zero(), v_d_dot = Vec2::Zero();
+};
+
+Run::Run(const Scenario& sc_, const RunInputs& in_, StepObserver* observer_)
+    : sc(sc_),
+      in(in_),
+      observer(observer_),
+      n(sc.n_parafoils),
+      dt(sc.dt_s),
+      F(sc.formation),
+      terrain(in.terrain),
+      n_peaks(static_cast<int>(terrain.peaks.size())),
+      h0(terrain.base_m),
+      graph(Graph::build(n, F.edges)),
+      obstacles(terrain),
+      terrain_bound(terrain),
+      terrain_slope(terrain_bound.slope_bound()),
+      tan_plan(-1.0 / sc.energy.planning_glide_ratio),
+      cos_plan(1.0 / std::sqrt(1.0 + tan_plan * tan_plan)),
+      obstacle_reach_m(sc.svv.buffer_m),
+      kernels(lanes::kernels()),
+      mean_wind(in.mean_wind),
+      gusts(sc.gusts, n, in.campaign_seed, in.run_index, in.mean_wind.toward_rad, dt) {
+  // Everything the loop touches is allocated here, once.
+  st.resize(n);
+  airborne.assign(n, 1);
+  for (auto* a : {&x, &v, &wind, &wind_est, &gust, &aim, &land_off, &u, &rep, &v_svv_buf}) a->resize(n);
+  va.resize(n);
+  va_h.resize(n);
+  terrain_skip_m.assign(n, -1.0);
+  for (auto* a : {&vz, &height_agl, &avoid_w, &nearest_sq, &tan_gamma}) a->resize(n);
+  obs_buf.resize(static_cast<std::size_t>(n) * std::max(n_peaks, 1));
+  n_obs.resize(n);
+  field.resize(n);
+  peak_active.resize(std::max(n_peaks, 1));
+  in_collision.assign(static_cast<std::size_t>(n) * n, 0);
+  in_near.assign(static_cast<std::size_t>(n) * n, 0);
+  phase.resize(n);
+  const int n_blocks = (n + lanes::kWidth - 1) / lanes::kWidth;
+  act.resize(n_blocks);
   limits.reserve(n);
   for (int i = 0; i < n; ++i) limits.emplace_back(in.vehicles[i]);
   for (int i = 0; i < static_cast<int>(act.size()) * lanes::kWidth; ++i) {
@@ -127,7 +220,6 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
     b.max_turn_accel_seen_mps2[l] = 0.0;
   }
 
-  RunResult r;
   r.parafoil_status.assign(n, RunStatus::timeout);
   r.landing_error_m.assign(n, kUnset);
   r.touchdown_m.assign(n, Vec3::Constant(kUnset));
@@ -144,27 +236,25 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
     land_off[i] = F.landing_offsets_m[i];
     aim[i] = sc.target_m.head<2>() + land_off[i];
   }
-  const double aim_z = sc.target_m.z();
-  const MeanWindField mean_wind(in.mean_wind);
-  const Vec2 forecast_wind = mean_wind.at(sc.energy.final_gate_height_m);
-  const EnergyPlan plan = [&] {
+  aim_z = sc.target_m.z();
+  forecast_wind = mean_wind.at(sc.energy.final_gate_height_m);
+  plan = [&] {
     double extent = 0.0;
     for (const Vec2& o : F.landing_offsets_m) extent = std::max(extent, o.norm());
     return plan_energy_over_terrain(sc.energy, in.vehicles[0], aim[0], forecast_wind, terrain, extent, sc.svv.buffer_m);
   }();
-  Phase leader_phase = sc.energy.mode == EnergyMode::homing ? Phase::homing : Phase::approach;
-  GustGenerator gusts(sc.gusts, n, in.campaign_seed, in.run_index, in.mean_wind.toward_rad, dt);
-  const double est_gain = 1.0 - std::exp(-dt / sc.wind_estimate_tau_s);
-
-  Vec2 v_d_prev = Vec2::Zero();
-  Vec2 v_d_dir(1.0, 0.0);  // unit direction of v_d
-  const double cos_ref_step = std::cos(F.ref_turn_rate_rad_s * dt), sin_ref_step = std::sin(F.ref_turn_rate_rad_s * dt);
-  const double cut_sq = F.repulsion_cutoff_m * F.repulsion_cutoff_m;
+  leader_phase = sc.energy.mode == EnergyMode::homing ? Phase::homing : Phase::approach;
+  est_gain = 1.0 - std::exp(-dt / sc.wind_estimate_tau_s);
+  cos_ref_step = std::cos(F.ref_turn_rate_rad_s * dt);
+  sin_ref_step = std::sin(F.ref_turn_rate_rad_s * dt);
+  cut_sq = F.repulsion_cutoff_m * F.repulsion_cutoff_m;
   // The separation kernel's inputs and outputs, one entry per parafoil, and its scratch.
-  std::vector<std::int64_t> pair_active(n), pair_masks(2 * static_cast<std::size_t>(lanes::pair_lanes(n)));
-  std::vector<double> pair_p(3 * static_cast<std::size_t>(n)), pair_v(3 * static_cast<std::size_t>(n)),
-      pair_out(3 * static_cast<std::size_t>(n)), pair_scratch(9 * static_cast<std::size_t>(lanes::pair_lanes(n)));
-  lanes::PairIo pair_io;
+  pair_active.resize(n);
+  pair_masks.resize(2 * static_cast<std::size_t>(lanes::pair_lanes(n)));
+  pair_p.resize(3 * static_cast<std::size_t>(n));
+  pair_v.resize(3 * static_cast<std::size_t>(n));
+  pair_out.resize(3 * static_cast<std::size_t>(n));
+  pair_scratch.resize(9 * static_cast<std::size_t>(lanes::pair_lanes(n)));
   pair_io.n_parafoils = n;
   pair_io.active = pair_active.data();
   pair_io.p_x_m = pair_p.data();
@@ -178,395 +268,401 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
   pair_io.nearest_sq_m2 = pair_out.data() + 2 * n;
   pair_io.scratch = pair_scratch.data();
   pair_io.mask_scratch = pair_masks.data();
-  const lanes::PairParams pair_params{cut_sq, F.separation_lookahead_s,
-                                      F.separation_lookahead_s * F.separation_lookahead_s};
-  const double sep_full_sq = F.separation_full_m * F.separation_full_m;
-  const double collision_sq = sc.collision_distance_m * sc.collision_distance_m;
-  const double near_miss_sq = sc.near_miss_distance_m * sc.near_miss_distance_m;
-  double min_separation_sq = std::numeric_limits<double>::infinity();
-  bool have_v_d_prev = false;
-  double formation_sq_sum = 0.0;
-  std::int64_t formation_count = 0;
-  double last_unformed_time = 0.0;
-  bool failed = false;
-  int n_airborne = n;
-  double t = 0.0;
-  std::int64_t k = 0;
+  pair_params = lanes::PairParams{cut_sq, F.separation_lookahead_s, F.separation_lookahead_s * F.separation_lookahead_s};
+  sep_full_sq = F.separation_full_m * F.separation_full_m;
+  collision_sq = sc.collision_distance_m * sc.collision_distance_m;
+  near_miss_sq = sc.near_miss_distance_m * sc.near_miss_distance_m;
+  n_airborne = n;
+}
 
-  for (;; ++k) {
-    t = static_cast<double>(k) * dt;
-    if (n_airborne == 0 || failed) break;
-    if (t >= sc.time_limit_s) break;
+void Run::sense() {
+  // ---- sense: winds and the wind estimate --------------------------------
+  for (int i = 0; i < n; ++i) height_agl[i] = st[i].p_m.z() - h0;
+  gusts.advance(t, height_agl.data(), gust.data());
+  for (int i = 0; i < n; ++i) {
+    if (!airborne[i]) continue;
+    x[i] = st[i].p_m.head<2>();
+    const Vec2 w_mean = mean_wind.at(height_agl[i]);
+    wind[i] = w_mean + gust[i];
+    if (k == 0) {
+      wind_est[i] = sc.wind_estimate == WindEstimate::truth ? wind[i] : w_mean;
+    } else if (sc.wind_estimate == WindEstimate::truth) {
+      wind_est[i] = wind[i];
+    } else if (sc.wind_estimate == WindEstimate::mean) {
+      wind_est[i] = w_mean;
+    } else {
+      wind_est[i] += est_gain * (wind[i] - wind_est[i]);
+    }
+    v[i] = va[i].head<2>() + wind[i];
+    vz[i] = va[i].z();
+  }
 
-    // ---- sense: winds and the wind estimate --------------------------------
-    for (int i = 0; i < n; ++i) height_agl[i] = st[i].p_m.z() - h0;
-    gusts.advance(t, height_agl.data(), gust.data());
-    for (int i = 0; i < n; ++i) {
-      if (!airborne[i]) continue;
-      x[i] = st[i].p_m.head<2>();
-      const Vec2 w_mean = mean_wind.at(height_agl[i]);
-      wind[i] = w_mean + gust[i];
-      if (k == 0) {
-        wind_est[i] = sc.wind_estimate == WindEstimate::truth ? wind[i] : w_mean;
-      } else if (sc.wind_estimate == WindEstimate::truth) {
-        wind_est[i] = wind[i];
-      } else if (sc.wind_estimate == WindEstimate::mean) {
-        wind_est[i] = w_mean;
+}
+
+void Run::guide() {
+  // ---- guide: leader phase, SVV fields, avoidance priority ---------------
+  leader_up = airborne[0];
+  h_lead = st[0].p_m.z() - aim_z;
+  if (leader_up && sc.energy.mode == EnergyMode::loiter_final) {
+    const bool ccw = sc.energy.loiter_counterclockwise;
+    if (leader_phase == Phase::approach || leader_phase == Phase::loiter) {
+      const double loiter_reach_m = sc.energy.loiter_radius_m + 50.0;
+      if ((x[0] - plan.loiter_centre_m).squaredNorm() < loiter_reach_m * loiter_reach_m) leader_phase = Phase::loiter;
+      const double s_path = plan_distance_to_go_m(plan, Phase::downwind, x[0], ccw);
+      if (h_lead <= s_path / sc.energy.planning_glide_ratio) leader_phase = Phase::downwind;
+    }
+    if (leader_phase == Phase::downwind) {
+      const Vec2 rel = x[0] - plan.turn_entry_m;
+      if (rel.squaredNorm() < plan.turn_radius_m * plan.turn_radius_m || rel.dot(-plan.final_dir) > 0.0)
+        leader_phase = Phase::final_turn;
+    }
+    if (leader_phase == Phase::final_turn) {
+      // Final once past the centre on the FTP side and heading within 45° of final.
+      if ((x[0] - plan.turn_centre_m).dot(plan.turn_side) < 0.0 && v[0].dot(plan.final_dir) > 0.7 * v[0].norm())
+        leader_phase = Phase::final_leg;
+    }
+  }
+  // Fields of one parafoil for a given traction vector; records the
+  // avoidance priority a_i (full when a contour is avoidance_lookahead_s
+  // away at airspeed, none at the buffer's outer edge, linear between).
+  auto guide = [&](int i, const Vec2& v_t) {
+    Obstacle* ob = obs_buf.data() + static_cast<std::size_t>(i) * std::max(n_peaks, 1);
+    n_obs[i] = obstacles.find(x[i], st[i].p_m.z(), obstacle_reach_m, ob);
+    if (n_obs[i] == 0) {  // the usual case: traction alone
+      field[i] = SvvField{};
+      field[i].v_t = v_t;
+      avoid_w[i] = 0.0;
+      return;
+    }
+    std::fill(peak_active.begin(), peak_active.end(), 0);
+    field[i] = svv_field(sc.svv, v_t, ob, n_obs[i], peak_active.data());
+    for (int p = 0; p < n_peaks; ++p) r.avoidance_steps_per_peak[p] += peak_active[p];
+    double a = 0.0;
+    const double full_m = std::max(st[i].airspeed_mps, 1.0) * F.avoidance_lookahead_s;
+    const double none_m = std::max(sc.svv.buffer_m, full_m + 1.0);
+    for (int q = 0; q < n_obs[i]; ++q) {
+      const double gap = ob[q].distance_m - ob[q].radius_m;
+      a = std::max(a, std::clamp((none_m - gap) / (none_m - full_m), 0.0, 1.0));
+    }
+    avoid_w[i] = a;
+  };
+  auto leader_traction = [&](int i) -> Vec2 {
+    switch (phase[i]) {
+      case Phase::approach:
+      case Phase::loiter:
+        return sc.svv.omega_mps * loiter_direction(x[i] - land_off[i], plan.loiter_centre_m,
+                                                   sc.energy.loiter_radius_m, sc.energy.loiter_counterclockwise);
+      case Phase::downwind: return traction_mps(sc.svv, x[i], plan.turn_entry_m + land_off[i]);
+      case Phase::final_turn:
+        return sc.svv.omega_mps * loiter_direction(x[i] - land_off[i], plan.turn_centre_m, plan.turn_radius_m,
+                                                   sc.energy.loiter_counterclockwise);
+      default: return traction_mps(sc.svv, x[i], aim[i]);
+    }
+  };
+  for (int i = 0; i < n; ++i) phase[i] = !airborne[i] ? Phase::landed : leader_up ? leader_phase : Phase::solo;
+  if (leader_up) guide(0, leader_traction(0));
+
+  // ---- the formation reference v_d from the leader's SVV resultant -------
+  v_d = Vec2::Zero();
+  v_d_dot = Vec2::Zero();
+  if (leader_up) {
+    // The reference direction turns toward the leader's resultant at a rate
+    // the whole formation can fly, so every follower turns the same way
+    // (a 180° reversal at the final turn point otherwise leaves each
+    // parafoil to pick its own side). An exact reversal turns in the loiter sense.
+    const Vec2 tot = field[0].total();
+    const double tot_norm = tot.norm();
+    if (!have_v_d_prev) {
+      v_d_dir = tot_norm > 1e-9 ? Vec2(tot / tot_norm) : Vec2(std::cos(st[0].heading_rad), std::sin(st[0].heading_rad));
+    } else if (tot_norm > 1e-9) {
+      const Vec2 want = tot / tot_norm;
+      if (v_d_dir.dot(want) >= cos_ref_step) {
+        v_d_dir = want;  // within one step's turn
       } else {
-        wind_est[i] += est_gain * (wind[i] - wind_est[i]);
-      }
-      v[i] = va[i].head<2>() + wind[i];
-      vz[i] = va[i].z();
-    }
-
-    // ---- guide: leader phase, SVV fields, avoidance priority ---------------
-    const bool leader_up = airborne[0];
-    const double h_lead = st[0].p_m.z() - aim_z;
-    if (leader_up && sc.energy.mode == EnergyMode::loiter_final) {
-      const bool ccw = sc.energy.loiter_counterclockwise;
-      if (leader_phase == Phase::approach || leader_phase == Phase::loiter) {
-        const double loiter_reach_m = sc.energy.loiter_radius_m + 50.0;
-        if ((x[0] - plan.loiter_centre_m).squaredNorm() < loiter_reach_m * loiter_reach_m) leader_phase = Phase::loiter;
-        const double s_path = plan_distance_to_go_m(plan, Phase::downwind, x[0], ccw);
-        if (h_lead <= s_path / sc.energy.planning_glide_ratio) leader_phase = Phase::downwind;
-      }
-      if (leader_phase == Phase::downwind) {
-        const Vec2 rel = x[0] - plan.turn_entry_m;
-        if (rel.squaredNorm() < plan.turn_radius_m * plan.turn_radius_m || rel.dot(-plan.final_dir) > 0.0)
-          leader_phase = Phase::final_turn;
-      }
-      if (leader_phase == Phase::final_turn) {
-        // Final once past the centre on the FTP side and heading within 45° of final.
-        if ((x[0] - plan.turn_centre_m).dot(plan.turn_side) < 0.0 && v[0].dot(plan.final_dir) > 0.7 * v[0].norm())
-          leader_phase = Phase::final_leg;
+        const double cross = v_d_dir.x() * want.y() - v_d_dir.y() * want.x();
+        const bool left = std::abs(cross) < 1e-9 ? sc.energy.loiter_counterclockwise : cross > 0.0;
+        const double s = left ? sin_ref_step : -sin_ref_step;
+        v_d_dir = Vec2(cos_ref_step * v_d_dir.x() - s * v_d_dir.y(), s * v_d_dir.x() + cos_ref_step * v_d_dir.y()).normalized();
       }
     }
-    // Fields of one parafoil for a given traction vector; records the
-    // avoidance priority a_i (full when a contour is avoidance_lookahead_s
-    // away at airspeed, none at the buffer's outer edge, linear between).
-    auto guide = [&](int i, const Vec2& v_t) {
-      Obstacle* ob = obs_buf.data() + static_cast<std::size_t>(i) * std::max(n_peaks, 1);
-      n_obs[i] = obstacles.find(x[i], st[i].p_m.z(), obstacle_reach_m, ob);
-      if (n_obs[i] == 0) {  // the usual case: traction alone
-        field[i] = SvvField{};
-        field[i].v_t = v_t;
-        avoid_w[i] = 0.0;
-        return;
-      }
-      std::fill(peak_active.begin(), peak_active.end(), 0);
-      field[i] = svv_field(sc.svv, v_t, ob, n_obs[i], peak_active.data());
-      for (int p = 0; p < n_peaks; ++p) r.avoidance_steps_per_peak[p] += peak_active[p];
-      double a = 0.0;
-      const double full_m = std::max(st[i].airspeed_mps, 1.0) * F.avoidance_lookahead_s;
-      const double none_m = std::max(sc.svv.buffer_m, full_m + 1.0);
-      for (int q = 0; q < n_obs[i]; ++q) {
-        const double gap = ob[q].distance_m - ob[q].radius_m;
-        a = std::max(a, std::clamp((none_m - gap) / (none_m - full_m), 0.0, 1.0));
-      }
-      avoid_w[i] = a;
-    };
-    auto leader_traction = [&](int i) -> Vec2 {
-      switch (phase[i]) {
-        case Phase::approach:
-        case Phase::loiter:
-          return sc.svv.omega_mps * loiter_direction(x[i] - land_off[i], plan.loiter_centre_m,
-                                                     sc.energy.loiter_radius_m, sc.energy.loiter_counterclockwise);
-        case Phase::downwind: return traction_mps(sc.svv, x[i], plan.turn_entry_m + land_off[i]);
-        case Phase::final_turn:
-          return sc.svv.omega_mps * loiter_direction(x[i] - land_off[i], plan.turn_centre_m, plan.turn_radius_m,
-                                                     sc.energy.loiter_counterclockwise);
-        default: return traction_mps(sc.svv, x[i], aim[i]);
-      }
-    };
-    for (int i = 0; i < n; ++i) phase[i] = !airborne[i] ? Phase::landed : leader_up ? leader_phase : Phase::solo;
-    if (leader_up) guide(0, leader_traction(0));
+    v_d = v_d_dir * ground_speed_along(v_d_dir, in.vehicles[0].trim_airspeed_mps * cos_plan, wind_est[0]);
+    if (have_v_d_prev) v_d_dot = saturate((v_d - v_d_prev) / dt, F.max_ref_accel_mps2);
+    v_d_prev = v_d;
+    have_v_d_prev = true;
+  }
 
-    // ---- the formation reference v_d from the leader's SVV resultant -------
-    Vec2 v_d = Vec2::Zero(), v_d_dot = Vec2::Zero();
-    if (leader_up) {
-      // The reference direction turns toward the leader's resultant at a rate
-      // the whole formation can fly, so every follower turns the same way
-      // (a 180° reversal at the final turn point otherwise leaves each
-      // parafoil to pick its own side). An exact reversal turns in the loiter sense.
-      const Vec2 tot = field[0].total();
-      const double tot_norm = tot.norm();
-      if (!have_v_d_prev) {
-        v_d_dir = tot_norm > 1e-9 ? Vec2(tot / tot_norm) : Vec2(std::cos(st[0].heading_rad), std::sin(st[0].heading_rad));
-      } else if (tot_norm > 1e-9) {
-        const Vec2 want = tot / tot_norm;
-        if (v_d_dir.dot(want) >= cos_ref_step) {
-          v_d_dir = want;  // within one step's turn
-        } else {
-          const double cross = v_d_dir.x() * want.y() - v_d_dir.y() * want.x();
-          const bool left = std::abs(cross) < 1e-9 ? sc.energy.loiter_counterclockwise : cross > 0.0;
-          const double s = left ? sin_ref_step : -sin_ref_step;
-          v_d_dir = Vec2(cos_ref_step * v_d_dir.x() - s * v_d_dir.y(), s * v_d_dir.x() + cos_ref_step * v_d_dir.y()).normalized();
-        }
-      }
-      v_d = v_d_dir * ground_speed_along(v_d_dir, in.vehicles[0].trim_airspeed_mps * cos_plan, wind_est[0]);
-      if (have_v_d_prev) v_d_dot = saturate((v_d - v_d_prev) / dt, F.max_ref_accel_mps2);
-      v_d_prev = v_d;
-      have_v_d_prev = true;
+  // Followers pull along the formation's reference direction (in the final
+  // leg that is the direction to their own aim point, the pattern being
+  // translated); once the leader is down each homes on its own aim.
+  for (int i = 1; i < n; ++i) {
+    if (!airborne[i]) continue;
+    guide(i, leader_up ? leader_traction(i) : traction_mps(sc.svv, x[i], aim[i]));
+  }
+
+}
+
+void Run::separation() {
+  // ---- separation: P_ik at the predicted closest approach (SIMD lanes) --
+  // For each pair within reach the closest approach within the look-ahead;
+  // inside the cut-off, the push P_ik (x_i − x_k) along the horizontal
+  // direction of that approach (or of now, or across the relative velocity
+  // when the parafoils are stacked), Eq. 22–23.
+  for (int i = 0; i < n; ++i) {
+    pair_active[i] = airborne[i] ? -1 : 0;
+    pair_p[i] = st[i].p_m.x();
+    pair_p[n + i] = st[i].p_m.y();
+    pair_p[2 * n + i] = st[i].p_m.z();
+    pair_v[i] = v[i].x();
+    pair_v[n + i] = v[i].y();
+    pair_v[2 * n + i] = vz[i];
+  }
+  kernels.pairs(pair_io, pair_params);
+  for (int i = 0; i < n; ++i) {
+    rep[i] = Vec2(pair_out[i], pair_out[n + i]);
+    nearest_sq[i] = pair_out[2 * n + i];
+  }
+
+}
+
+void Run::control() {
+  // ---- control: Eq. 18 with limits and priorities (docs/model.md) --------
+  const double gs_lead = v[0].norm();
+  const double inv_gs_lead = 1.0 / std::max(gs_lead, 0.5);
+  const double s_lead_ground = [&] {
+    const double gs = gs_lead, vh = va_h[0];
+    switch (leader_phase) {
+      case Phase::approach:
+      case Phase::loiter: return std::max(h_lead, 0.0) * sc.energy.planning_glide_ratio * gs / std::max(vh, 0.1);
+      case Phase::downwind:
+      case Phase::final_turn:
+      case Phase::final_leg: return plan_distance_to_go_m(plan, leader_phase, x[0], sc.energy.loiter_counterclockwise);
+      default: return (x[0] - aim[0]).norm();
+    }
+  }();
+  // Stage by stage over the parafoils (see actuate below for why).
+  for (int i = 0; i < n; ++i) {
+    if (!airborne[i]) continue;
+    const Vec2 V_i = field[i].total();
+    const double V_i_sq = V_i.squaredNorm();
+    const Vec2 dir_i = V_i_sq > 1e-18 ? Vec2(V_i * (1.0 / std::sqrt(V_i_sq)))
+                                      : Vec2(std::cos(st[i].heading_rad), std::sin(st[i].heading_rad));
+    v_svv_buf[i] = dir_i * ground_speed_along(dir_i, in.vehicles[i].trim_airspeed_mps * cos_plan, wind_est[i]);
+  }
+  for (int i = 0; i < n; ++i) {
+    if (!airborne[i]) continue;
+    const Vec2 V_i = field[i].total();
+    const double a = avoid_w[i];
+    const Vec2& v_svv = v_svv_buf[i];
+    const Vec2 u_obs = obstacle_term_mps2(a * F.k_v_s, F.rho0, V_i, rep[i]);
+    if (i == 0) {
+      u[i] = velocity_term_mps2(F.lambda_s, 0.0, v[i], Vec2::Zero(), v_d, v_d_dot) + u_obs;
+    } else if (leader_up) {
+      FollowerInputs fi;
+      fi.consensus_error_m = consensus_error_m(graph, i, x.data(), F.offsets_m.data(), airborne.data());
+      fi.consensus_velocity_mps = consensus_velocity_mps(graph, i, v.data(), airborne.data());
+      fi.v_mps = v[i];
+      fi.v_d_mps = v_d;
+      fi.v_d_dot_mps2 = v_d_dot;
+      fi.svv_mps = V_i;
+      fi.v_svv_mps = v_svv;
+      fi.repulsion_sum_m = rep[i];
+      fi.avoidance_weight = a;
+      // Only distances below separation_full_m matter to Eq. 18's priorities.
+      fi.nearest_m = nearest_sq[i] < sep_full_sq ? std::sqrt(nearest_sq[i]) : F.separation_full_m;
+      u[i] = follower_command_mps2(F, fi);
+    } else {
+      u[i] = velocity_term_mps2(F.lambda_s, 0.0, v[i], Vec2::Zero(), v_svv, Vec2::Zero()) + u_obs;
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    if (!airborne[i]) continue;
+
+    // Vertical channel: each parafoil's own glide slope to its own aim.
+    const double h_i = st[i].p_m.z() - aim_z;
+    const double gs = i == 0 ? gs_lead : v[i].norm(), vh = va_h[i];
+    double tan_gamma_cmd;
+    if (i == 0 && (leader_phase == Phase::approach || leader_phase == Phase::loiter)) {
+      tan_gamma_cmd = tan_plan;
+    } else if (i == 0 || !leader_up) {
+      const double s = i == 0 ? s_lead_ground : (x[i] - aim[i]).norm();
+      tan_gamma_cmd = glide_slope_command_tan(h_i, s, gs, vh);
+    } else {
+      // Land when the leader lands: the leader's time to go, flown at this
+      // parafoil's own ground speed, is its distance to go.
+      tan_gamma_cmd = glide_slope_command_tan(h_i, s_lead_ground * gs * inv_gs_lead, gs, vh);
     }
 
-    // Followers pull along the formation's reference direction (in the final
-    // leg that is the direction to their own aim point, the pattern being
-    // translated); once the leader is down each homes on its own aim.
+    if (observer) {
+      StepSample smp;
+      smp.t_s = t;
+      smp.parafoil = i;
+      smp.state = &st[i];
+      smp.terrain_m = terrain_height_m(terrain, x[i].x(), x[i].y());
+      smp.wind_mps = wind[i];
+      smp.svv = field[i];
+      smp.formation_error_m = i > 0 && leader_up ? (x[i] - x[0] - F.offsets_m[i]).norm() : 0.0;
+      smp.bank_rad = bank_from_turn_rate_rad(st[i].turn_rate_rad_s, st[i].airspeed_mps);
+      smp.phase = phase[i];
+      observer->on_step(smp);
+    }
+
+    tan_gamma[i] = tan_gamma_cmd;
+  }
+
+}
+
+void Run::actuate() {
+  // ---- actuate: command pipeline, rate limits, air velocity (SIMD lanes) --
+  for (int i = 0; i < n; ++i) {
+    lanes::ActuateBlock& b = act[i / lanes::kWidth];
+    const int l = i % lanes::kWidth;
+    b.active[l] = airborne[i] ? -1 : 0;
+    if (!airborne[i]) continue;
+    b.v_x_mps[l] = v[i].x();
+    b.v_y_mps[l] = v[i].y();
+    b.u_x_mps2[l] = u[i].x();
+    b.u_y_mps2[l] = u[i].y();
+    b.wind_est_x_mps[l] = wind_est[i].x();
+    b.wind_est_y_mps[l] = wind_est[i].y();
+    b.tan_gamma_cmd[l] = tan_gamma[i];
+    b.heading_rad[l] = st[i].heading_rad;
+    b.gamma_rad[l] = st[i].gamma_rad;
+    b.airspeed_mps[l] = st[i].airspeed_mps;
+  }
+  for (lanes::ActuateBlock& b : act) kernels.actuate(b, dt);
+  for (int i = 0; i < n; ++i) {
+    if (!airborne[i]) continue;
+    const lanes::ActuateBlock& b = act[i / lanes::kWidth];
+    const int l = i % lanes::kWidth;
+    st[i].heading_rad = b.heading_rad[l];
+    st[i].gamma_rad = b.gamma_rad[l];
+    st[i].airspeed_mps = b.airspeed_mps[l];
+    st[i].turn_rate_rad_s = b.turn_rate_rad_s[l];
+    va[i] = Vec3(b.va_x_mps[l], b.va_y_mps[l], b.va_z_mps[l]);
+    va_h[i] = b.va_h_mps[l];
+  }
+
+}
+
+void Run::integrate() {
+  // ---- formation error while the leader flies ---------------------------
+  if (leader_up && n > 1) {
+    double sq = 0.0;
+    int cnt = 0;
     for (int i = 1; i < n; ++i) {
       if (!airborne[i]) continue;
-      guide(i, leader_up ? leader_traction(i) : traction_mps(sc.svv, x[i], aim[i]));
+      sq += (x[i] - x[0] - F.offsets_m[i]).squaredNorm();
+      ++cnt;
     }
-
-    // ---- separation: P_ik at the predicted closest approach (SIMD lanes) --
-    // For each pair within reach the closest approach within the look-ahead;
-    // inside the cut-off, the push P_ik (x_i − x_k) along the horizontal
-    // direction of that approach (or of now, or across the relative velocity
-    // when the parafoils are stacked), Eq. 22–23.
-    for (int i = 0; i < n; ++i) {
-      pair_active[i] = airborne[i] ? -1 : 0;
-      pair_p[i] = st[i].p_m.x();
-      pair_p[n + i] = st[i].p_m.y();
-      pair_p[2 * n + i] = st[i].p_m.z();
-      pair_v[i] = v[i].x();
-      pair_v[n + i] = v[i].y();
-      pair_v[2 * n + i] = vz[i];
-    }
-    kernels.pairs(pair_io, pair_params);
-    for (int i = 0; i < n; ++i) {
-      rep[i] = Vec2(pair_out[i], pair_out[n + i]);
-      nearest_sq[i] = pair_out[2 * n + i];
-    }
-
-    // ---- control: Eq. 18 with limits and priorities (docs/model.md) --------
-    const double gs_lead = v[0].norm();
-    const double inv_gs_lead = 1.0 / std::max(gs_lead, 0.5);
-    const double s_lead_ground = [&] {
-      const double gs = gs_lead, vh = va_h[0];
-      switch (leader_phase) {
-        case Phase::approach:
-        case Phase::loiter: return std::max(h_lead, 0.0) * sc.energy.planning_glide_ratio * gs / std::max(vh, 0.1);
-        case Phase::downwind:
-        case Phase::final_turn:
-        case Phase::final_leg: return plan_distance_to_go_m(plan, leader_phase, x[0], sc.energy.loiter_counterclockwise);
-        default: return (x[0] - aim[0]).norm();
-      }
-    }();
-    // Stage by stage over the parafoils (see actuate below for why).
-    for (int i = 0; i < n; ++i) {
-      if (!airborne[i]) continue;
-      const Vec2 V_i = field[i].total();
-      const double V_i_sq = V_i.squaredNorm();
-      const Vec2 dir_i = V_i_sq > 1e-18 ? Vec2(V_i * (1.0 / std::sqrt(V_i_sq)))
-                                        : Vec2(std::cos(st[i].heading_rad), std::sin(st[i].heading_rad));
-      v_svv_buf[i] = dir_i * ground_speed_along(dir_i, in.vehicles[i].trim_airspeed_mps * cos_plan, wind_est[i]);
-    }
-    for (int i = 0; i < n; ++i) {
-      if (!airborne[i]) continue;
-      const Vec2 V_i = field[i].total();
-      const double a = avoid_w[i];
-      const Vec2& v_svv = v_svv_buf[i];
-      const Vec2 u_obs = obstacle_term_mps2(a * F.k_v_s, F.rho0, V_i, rep[i]);
-      if (i == 0) {
-        u[i] = velocity_term_mps2(F.lambda_s, 0.0, v[i], Vec2::Zero(), v_d, v_d_dot) + u_obs;
-      } else if (leader_up) {
-        FollowerInputs fi;
-        fi.consensus_error_m = consensus_error_m(graph, i, x.data(), F.offsets_m.data(), airborne.data());
-        fi.consensus_velocity_mps = consensus_velocity_mps(graph, i, v.data(), airborne.data());
-        fi.v_mps = v[i];
-        fi.v_d_mps = v_d;
-        fi.v_d_dot_mps2 = v_d_dot;
-        fi.svv_mps = V_i;
-        fi.v_svv_mps = v_svv;
-        fi.repulsion_sum_m = rep[i];
-        fi.avoidance_weight = a;
-        // Only distances below separation_full_m matter to Eq. 18's priorities.
-        fi.nearest_m = nearest_sq[i] < sep_full_sq ? std::sqrt(nearest_sq[i]) : F.separation_full_m;
-        u[i] = follower_command_mps2(F, fi);
-      } else {
-        u[i] = velocity_term_mps2(F.lambda_s, 0.0, v[i], Vec2::Zero(), v_svv, Vec2::Zero()) + u_obs;
-      }
-    }
-    for (int i = 0; i < n; ++i) {
-      if (!airborne[i]) continue;
-
-      // Vertical channel: each parafoil's own glide slope to its own aim.
-      const double h_i = st[i].p_m.z() - aim_z;
-      const double gs = i == 0 ? gs_lead : v[i].norm(), vh = va_h[i];
-      double tan_gamma_cmd;
-      if (i == 0 && (leader_phase == Phase::approach || leader_phase == Phase::loiter)) {
-        tan_gamma_cmd = tan_plan;
-      } else if (i == 0 || !leader_up) {
-        const double s = i == 0 ? s_lead_ground : (x[i] - aim[i]).norm();
-        tan_gamma_cmd = glide_slope_command_tan(h_i, s, gs, vh);
-      } else {
-        // Land when the leader lands: the leader's time to go, flown at this
-        // parafoil's own ground speed, is its distance to go.
-        tan_gamma_cmd = glide_slope_command_tan(h_i, s_lead_ground * gs * inv_gs_lead, gs, vh);
-      }
-
-      if (observer) {
-        StepSample smp;
-        smp.t_s = t;
-        smp.parafoil = i;
-        smp.state = &st[i];
-        smp.terrain_m = terrain_height_m(terrain, x[i].x(), x[i].y());
-        smp.wind_mps = wind[i];
-        smp.svv = field[i];
-        smp.formation_error_m = i > 0 && leader_up ? (x[i] - x[0] - F.offsets_m[i]).norm() : 0.0;
-        smp.bank_rad = bank_from_turn_rate_rad(st[i].turn_rate_rad_s, st[i].airspeed_mps);
-        smp.phase = phase[i];
-        observer->on_step(smp);
-      }
-
-      tan_gamma[i] = tan_gamma_cmd;
-    }
-
-    // ---- actuate: command pipeline, rate limits, air velocity (SIMD lanes) --
-    for (int i = 0; i < n; ++i) {
-      lanes::ActuateBlock& b = act[i / lanes::kWidth];
-      const int l = i % lanes::kWidth;
-      b.active[l] = airborne[i] ? -1 : 0;
-      if (!airborne[i]) continue;
-      b.v_x_mps[l] = v[i].x();
-      b.v_y_mps[l] = v[i].y();
-      b.u_x_mps2[l] = u[i].x();
-      b.u_y_mps2[l] = u[i].y();
-      b.wind_est_x_mps[l] = wind_est[i].x();
-      b.wind_est_y_mps[l] = wind_est[i].y();
-      b.tan_gamma_cmd[l] = tan_gamma[i];
-      b.heading_rad[l] = st[i].heading_rad;
-      b.gamma_rad[l] = st[i].gamma_rad;
-      b.airspeed_mps[l] = st[i].airspeed_mps;
-    }
-    for (lanes::ActuateBlock& b : act) kernels.actuate(b, dt);
-    for (int i = 0; i < n; ++i) {
-      if (!airborne[i]) continue;
-      const lanes::ActuateBlock& b = act[i / lanes::kWidth];
-      const int l = i % lanes::kWidth;
-      st[i].heading_rad = b.heading_rad[l];
-      st[i].gamma_rad = b.gamma_rad[l];
-      st[i].airspeed_mps = b.airspeed_mps[l];
-      st[i].turn_rate_rad_s = b.turn_rate_rad_s[l];
-      va[i] = Vec3(b.va_x_mps[l], b.va_y_mps[l], b.va_z_mps[l]);
-      va_h[i] = b.va_h_mps[l];
-    }
-
-    // ---- formation error while the leader flies ---------------------------
-    if (leader_up && n > 1) {
-      double sq = 0.0;
-      int cnt = 0;
-      for (int i = 1; i < n; ++i) {
-        if (!airborne[i]) continue;
-        sq += (x[i] - x[0] - F.offsets_m[i]).squaredNorm();
-        ++cnt;
-      }
-      if (cnt > 0) {
-        formation_sq_sum += sq;
-        formation_count += cnt;
-        if (std::sqrt(sq / cnt) >= sc.formation_error_bound_m) last_unformed_time = t + dt;
-      }
-    }
-
-    // ---- integrate (Eq. 1) and detect touchdown ----------------------------
-    for (int i = 0; i < n; ++i) {
-      if (!airborne[i]) continue;
-      const Vec3 p_old = st[i].p_m;
-      st[i].p_m += (va[i] + Vec3(wind[i].x(), wind[i].y(), 0.0)) * dt;  // Eq. 1
-      if (!finite(st[i])) {
-        r.parafoil_status[i] = RunStatus::numerical_failure;
-        failed = true;
-        continue;
-      }
-      const Vec3& p = st[i].p_m;
-      // Skip the terrain when it cannot matter: with the terrain's upper bound
-      // below the parafoil there is no touchdown, and with it also below the
-      // strike height or further below than the smallest clearance so far, no
-      // new minimum clearance over a mountain.
-      // That level only falls as fast as the parafoil descends (the smallest
-      // clearance only shrinks, which raises it), and the bound changes by at
-      // most slope_bound per metre flown, so a margin found once is spent down
-      // step by step before the bound is evaluated again. The 1 µm kept back
-      // covers rounding: every skip is one the bound itself would have made.
-      terrain_skip_m[i] -= terrain_slope * (std::fabs(p.x() - p_old.x()) + std::fabs(p.y() - p_old.y())) +
-                           std::max(0.0, p_old.z() - p.z());
-      if (terrain_skip_m[i] > 0.0) continue;
-      const double rise = p.z() - h0;
-      const double level = std::isnan(r.min_terrain_clearance_m)
-                               ? terrain.strike_height_m
-                               : std::max(terrain.strike_height_m, rise - r.min_terrain_clearance_m);
-      const double margin = terrain_bound.margin_m(p.x(), p.y(), std::min(rise, level));
-      if (margin > 0.0) {
-        terrain_skip_m[i] = margin - 1e-6;
-        continue;
-      }
-      const double h_new = terrain_height_m(terrain, p.x(), p.y());
-      if (h_new - h0 > terrain.strike_height_m) {
-        const double clr = std::max(0.0, p.z() - h_new);
-        if (std::isnan(r.min_terrain_clearance_m) || clr < r.min_terrain_clearance_m) r.min_terrain_clearance_m = clr;
-      }
-      if (p.z() > h_new) continue;
-      // Touchdown inside this step: interpolate the crossing of z − h(x, y) = 0.
-      const double c0 = p_old.z() - terrain_height_m(terrain, p_old.x(), p_old.y());
-      const double c1 = p.z() - h_new;
-      const double f = c0 > c1 ? std::clamp(c0 / (c0 - c1), 0.0, 1.0) : 1.0;
-      const Vec3 td = p_old + f * (p - p_old);
-      const double h_td = terrain_height_m(terrain, td.x(), td.y());
-      st[i].p_m = Vec3(td.x(), td.y(), h_td);
-      airborne[i] = 0;
-      --n_airborne;
-      r.touchdown_m[i] = st[i].p_m;
-      r.touchdown_time_s[i] = t + f * dt;
-      r.landing_error_m[i] = (td.head<2>() - aim[i]).norm();
-      r.parafoil_status[i] = h_td - h0 > terrain.strike_height_m ? RunStatus::terrain_strike : RunStatus::landed;
-      if (i == 0 && n > 1) {
-        double sq = 0.0;
-        int cnt = 0;
-        for (int j = 1; j < n; ++j) {
-          if (!airborne[j]) continue;
-          sq += (st[j].p_m.head<2>() - td.head<2>() - F.offsets_m[j]).squaredNorm();
-          ++cnt;
-        }
-        r.final_formation_error_m = cnt > 0 ? std::sqrt(sq / cnt) : 0.0;
-        r.formed_time_s = r.final_formation_error_m < sc.formation_error_bound_m ? last_unformed_time : kUnset;
-      }
-      if (observer) {
-        StepSample smp;
-        smp.t_s = r.touchdown_time_s[i];
-        smp.parafoil = i;
-        smp.state = &st[i];
-        smp.terrain_m = h_td;
-        smp.wind_mps = wind[i];
-        smp.svv = field[i];
-        smp.formation_error_m = i == 0 ? 0.0 : (td.head<2>() - x[0] - F.offsets_m[i]).norm();
-        smp.bank_rad = bank_from_turn_rate_rad(st[i].turn_rate_rad_s, st[i].airspeed_mps);
-        smp.phase = Phase::landed;
-        smp.touchdown = true;
-        observer->on_step(smp);
-      }
-    }
-
-    // ---- separation events on the new positions ----------------------------
-    for (int i = 0; i < n; ++i) {
-      if (!airborne[i]) continue;
-      for (int j = i + 1; j < n; ++j) {
-        if (!airborne[j]) continue;
-        const double d2 = (st[i].p_m - st[j].p_m).squaredNorm();
-        if (d2 < min_separation_sq) {
-          min_separation_sq = d2;
-          r.min_separation_m = std::sqrt(d2);
-          r.min_separation_pair = {i, j};
-          r.min_separation_time_s = t + dt;
-        }
-        const std::size_t ij = static_cast<std::size_t>(i) * n + j;
-        const bool coll = d2 < collision_sq, near = d2 < near_miss_sq;
-        if (coll && !in_collision[ij]) ++r.collision_events;
-        if (near && !in_near[ij]) ++r.near_miss_events;
-        in_collision[ij] = coll;
-        in_near[ij] = near;
-      }
+    if (cnt > 0) {
+      formation_sq_sum += sq;
+      formation_count += cnt;
+      if (std::sqrt(sq / cnt) >= sc.formation_error_bound_m) last_unformed_time = t + dt;
     }
   }
 
+  // ---- integrate (Eq. 1) and detect touchdown ----------------------------
+  for (int i = 0; i < n; ++i) {
+    if (!airborne[i]) continue;
+    const Vec3 p_old = st[i].p_m;
+    st[i].p_m += (va[i] + Vec3(wind[i].x(), wind[i].y(), 0.0)) * dt;  // Eq. 1
+    if (!finite(st[i])) {
+      r.parafoil_status[i] = RunStatus::numerical_failure;
+      failed = true;
+      continue;
+    }
+    const Vec3& p = st[i].p_m;
+    // Skip the terrain when it cannot matter: with the terrain's upper bound
+    // below the parafoil there is no touchdown, and with it also below the
+    // strike height or further below than the smallest clearance so far, no
+    // new minimum clearance over a mountain.
+    // That level only falls as fast as the parafoil descends (the smallest
+    // clearance only shrinks, which raises it), and the bound changes by at
+    // most slope_bound per metre flown, so a margin found once is spent down
+    // step by step before the bound is evaluated again. The 1 µm kept back
+    // covers rounding: every skip is one the bound itself would have made.
+    terrain_skip_m[i] -= terrain_slope * (std::fabs(p.x() - p_old.x()) + std::fabs(p.y() - p_old.y())) +
+                         std::max(0.0, p_old.z() - p.z());
+    if (terrain_skip_m[i] > 0.0) continue;
+    const double rise = p.z() - h0;
+    const double level = std::isnan(r.min_terrain_clearance_m)
+                             ? terrain.strike_height_m
+                             : std::max(terrain.strike_height_m, rise - r.min_terrain_clearance_m);
+    const double margin = terrain_bound.margin_m(p.x(), p.y(), std::min(rise, level));
+    if (margin > 0.0) {
+      terrain_skip_m[i] = margin - 1e-6;
+      continue;
+    }
+    const double h_new = terrain_height_m(terrain, p.x(), p.y());
+    if (h_new - h0 > terrain.strike_height_m) {
+      const double clr = std::max(0.0, p.z() - h_new);
+      if (std::isnan(r.min_terrain_clearance_m) || clr < r.min_terrain_clearance_m) r.min_terrain_clearance_m = clr;
+    }
+    if (p.z() > h_new) continue;
+    // Touchdown inside this step: interpolate the crossing of z − h(x, y) = 0.
+    const double c0 = p_old.z() - terrain_height_m(terrain, p_old.x(), p_old.y());
+    const double c1 = p.z() - h_new;
+    const double f = c0 > c1 ? std::clamp(c0 / (c0 - c1), 0.0, 1.0) : 1.0;
+    const Vec3 td = p_old + f * (p - p_old);
+    const double h_td = terrain_height_m(terrain, td.x(), td.y());
+    st[i].p_m = Vec3(td.x(), td.y(), h_td);
+    airborne[i] = 0;
+    --n_airborne;
+    r.touchdown_m[i] = st[i].p_m;
+    r.touchdown_time_s[i] = t + f * dt;
+    r.landing_error_m[i] = (td.head<2>() - aim[i]).norm();
+    r.parafoil_status[i] = h_td - h0 > terrain.strike_height_m ? RunStatus::terrain_strike : RunStatus::landed;
+    if (i == 0 && n > 1) {
+      double sq = 0.0;
+      int cnt = 0;
+      for (int j = 1; j < n; ++j) {
+        if (!airborne[j]) continue;
+        sq += (st[j].p_m.head<2>() - td.head<2>() - F.offsets_m[j]).squaredNorm();
+        ++cnt;
+      }
+      r.final_formation_error_m = cnt > 0 ? std::sqrt(sq / cnt) : 0.0;
+      r.formed_time_s = r.final_formation_error_m < sc.formation_error_bound_m ? last_unformed_time : kUnset;
+    }
+    if (observer) {
+      StepSample smp;
+      smp.t_s = r.touchdown_time_s[i];
+      smp.parafoil = i;
+      smp.state = &st[i];
+      smp.terrain_m = h_td;
+      smp.wind_mps = wind[i];
+      smp.svv = field[i];
+      smp.formation_error_m = i == 0 ? 0.0 : (td.head<2>() - x[0] - F.offsets_m[i]).norm();
+      smp.bank_rad = bank_from_turn_rate_rad(st[i].turn_rate_rad_s, st[i].airspeed_mps);
+      smp.phase = Phase::landed;
+      smp.touchdown = true;
+      observer->on_step(smp);
+    }
+  }
+
+  // ---- separation events on the new positions ----------------------------
+  for (int i = 0; i < n; ++i) {
+    if (!airborne[i]) continue;
+    for (int j = i + 1; j < n; ++j) {
+      if (!airborne[j]) continue;
+      const double d2 = (st[i].p_m - st[j].p_m).squaredNorm();
+      if (d2 < min_separation_sq) {
+        min_separation_sq = d2;
+        r.min_separation_m = std::sqrt(d2);
+        r.min_separation_pair = {i, j};
+        r.min_separation_time_s = t + dt;
+      }
+      const std::size_t ij = static_cast<std::size_t>(i) * n + j;
+      const bool coll = d2 < collision_sq, near = d2 < near_miss_sq;
+      if (coll && !in_collision[ij]) ++r.collision_events;
+      if (near && !in_near[ij]) ++r.near_miss_events;
+      in_collision[ij] = coll;
+      in_near[ij] = near;
+    }
+  }
+++k;
+}
+
+RunResult Run::finish() {
   r.steps = k;
   double last_td = 0.0;
   for (int i = 0; i < n; ++i) {
@@ -594,6 +690,21 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
       if (s == RunStatus::timeout) r.status = RunStatus::timeout;
   }
   return r;
+}
+
+}  // namespace
+
+RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observer) {
+  Run run(sc, in, observer);
+  while (run.begin_step()) {
+    run.sense();
+    run.guide();
+    run.separation();
+    run.control();
+    run.actuate();
+    run.integrate();
+  }
+  return run.finish();
 }
 
 }  // namespace pfmc
