@@ -1,9 +1,10 @@
 # The lane kernels, built once per vector instruction set (core/lanes.hpp);
-# the generic set is the scalar code (lanes_scalar.cpp). No FMA in
-# any of them: -ffp-contract=off (top level) and no -mfma, so that every build
-# rounds like the scalar code.
-set(PFMC_LANES_FLAGS_avx2 -mavx2)
-set(PFMC_LANES_FLAGS_avx512 -mavx512f -mavx512dq -mavx512vl -mavx512bw)
+# the generic set is the scalar code (lanes_scalar.cpp). -mavx512f alone
+# enables fused multiply-adds, so -ffp-contract=off is part of each set's
+# flags here as well as at the top level: no build of these files may round
+# differently from the scalar code.
+set(PFMC_LANES_FLAGS_avx2 -mavx2 -ffp-contract=off)
+set(PFMC_LANES_FLAGS_avx512 -mavx512f -mavx512dq -mavx512vl -mavx512bw -ffp-contract=off)
 set(PFMC_LANES_OBJECTS "")
 foreach(isa avx2 avx512)
   add_library(pfmc_lanes_${isa} OBJECT lanes_kernels.cpp)
@@ -12,6 +13,10 @@ foreach(isa avx2 avx512)
   # -Wno-psabi: the vector helpers are always inlined, no vector crosses a call.
   target_compile_options(pfmc_lanes_${isa} PRIVATE ${PFMC_LANES_FLAGS_${isa}} -Wno-psabi)
   target_link_libraries(pfmc_lanes_${isa} PRIVATE pfmc_warnings)
+  # Outside link-time optimisation, so that the link step never compiles
+  # anything with these files' instruction sets as its default; the kernels are
+  # called through pointers, nothing is lost.
+  set_target_properties(pfmc_lanes_${isa} PROPERTIES INTERPROCEDURAL_OPTIMIZATION OFF)
   list(APPEND PFMC_LANES_OBJECTS $<TARGET_OBJECTS:pfmc_lanes_${isa}>)
 endforeach()
 

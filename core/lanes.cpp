@@ -41,6 +41,7 @@ const Kernels* kernels_for(Isa isa) {
 
 const Kernels& kernels() {
   static const Kernels& chosen = []() -> const Kernels& {
+    __builtin_cpu_init();  // in case this runs before libgcc's own initialisation
     const char* want = std::getenv("PFMC_SIMD");
     for (Isa isa : {Isa::avx512, Isa::avx2, Isa::generic}) {
       if (want && std::strcmp(want, isa_name(isa)) != 0) continue;

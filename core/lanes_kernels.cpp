@@ -299,6 +299,6 @@ void exp8(const double* x, double* y) {
 }  // namespace
 
 extern const Kernels kKernels;
-const Kernels kKernels{Isa::PFMC_LANES_ISA, &actuate, &pairs, &sincos8, &atan8, &atan2_8, &exp8};
+constinit const Kernels kKernels{Isa::PFMC_LANES_ISA, &actuate, &pairs, &sincos8, &atan8, &atan2_8, &exp8};
 
 }  // namespace pfmc::lanes::PFMC_LANES_ISA

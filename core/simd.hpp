@@ -48,11 +48,11 @@ PFMC_SIMD_INLINE vl as_bits(vd x) { return __builtin_bit_cast(vl, x); }
 PFMC_SIMD_INLINE vd as_double(vl x) { return __builtin_bit_cast(vd, x); }
 
 // std::min(a, b) is b < a ? b : a, std::max(a, b) is a < b ? b : a, and
-// std::clamp(v, lo, hi) is v < lo ? lo : hi < v ? hi : v; the NaN behaviour
-// follows from the same comparisons.
+// libstdc++'s std::clamp(v, lo, hi) is std::min(std::max(v, lo), hi); the
+// NaN behaviour (and the result for hi < lo) follows from the same comparisons.
 PFMC_SIMD_INLINE vd min(vd a, vd b) { return b < a ? b : a; }
 PFMC_SIMD_INLINE vd max(vd a, vd b) { return a < b ? b : a; }
-PFMC_SIMD_INLINE vd clamp(vd v, vd lo, vd hi) { return v < lo ? lo : (hi < v ? hi : v); }
+PFMC_SIMD_INLINE vd clamp(vd v, vd lo, vd hi) { return min(max(v, lo), hi); }
 PFMC_SIMD_INLINE vd abs(vd x) { return as_double(as_bits(x) & INT64_MAX); }
 
 /// Bit l set where lane l of m is true. (Lanes are never read by subscript in
@@ -76,7 +76,8 @@ PFMC_SIMD_INLINE void for_each_lane(unsigned bits, F&& f) {
 
 PFMC_SIMD_INLINE vd sqrt(vd x) {
 #if defined(__AVX512F__)
-  return __builtin_bit_cast(vd, _mm512_sqrt_pd(__builtin_bit_cast(__m512d, x)));
+  // maskz with every lane on: _mm512_sqrt_pd itself trips a GCC 12 false "uninitialised" warning.
+  return __builtin_bit_cast(vd, _mm512_maskz_sqrt_pd(0xFF, __builtin_bit_cast(__m512d, x)));
 #else
   return __builtin_bit_cast(vd, _mm256_sqrt_pd(__builtin_bit_cast(__m256d, x)));
 #endif
@@ -85,6 +86,7 @@ PFMC_SIMD_INLINE vd sqrt(vd x) {
 /// The scalar code's static_cast<int64_t>(y) as a double, for |y| < 2^51:
 /// round to nearest by the 1.5·2^52 trick, then step back toward zero where
 /// that rounded away from it. `bits` gets y's integer part in its low mantissa bits.
+/// (Assumes the default rounding mode, round to nearest, which pfmc never changes.)
 constexpr double kRoundMagic = 6755399441055744.0;  // 1.5 · 2^52
 PFMC_SIMD_INLINE vd trunc_small(vd y, vl& bits) {
   const vd rn = (y + kRoundMagic) - kRoundMagic;
@@ -206,7 +208,9 @@ PFMC_SIMD_INLINE vd exp(vd x) {
   const vd z = r * r;
   const vd c = r - z * (P1 + z * (P2 + z * (P3 + z * (P4 + z * P5))));
   const vd er = 1.0 - ((lo - (r * c) / (2.0 - c)) - hi);
-  const vd res = as_double(as_bits(er) + (kbits << 52));  // 2^k through the exponent field, modulo 2^64 as in the scalar code
+  // 2^k through the exponent field, modulo 2^64 as in the scalar code (unsigned: no overflow).
+  using vu = std::uint64_t __attribute__((vector_size(8 * kLanes)));
+  const vd res = __builtin_bit_cast(vd, __builtin_bit_cast(vu, er) + (__builtin_bit_cast(vu, kbits) << 52));
   if (const unsigned out = mask_bits(~(abs(x) < 708.0))) [[unlikely]] {  // also NaN and ±inf
     double xs[kLanes], rs[kLanes];
     store(xs, x);

@@ -16,6 +16,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "core/lanes.hpp"
 #include "test_util.hpp"
 
 namespace fs = std::filesystem;
@@ -222,7 +223,16 @@ TEST(CliSimulate, EveryFormationSizeWritesTheSameBytesOnEveryInstructionSet) {
       const fs::path out = d / (std::to_string(n) + isa);
       ::setenv("PFMC_SIMD", isa, 1);
       const Result r = run("simulate " + cfg.string() + " --gusts strong --seed 5 --out " + out.string(), d);
+      const Result version = run("--version", d);
       ::unsetenv("PFMC_SIMD");
+      // The set asked for ran where this processor has it (else the widest it has).
+      bool runnable = false;
+      for (pfmc::lanes::Isa i : {pfmc::lanes::Isa::generic, pfmc::lanes::Isa::avx2, pfmc::lanes::Isa::avx512}) {
+        if (std::string(pfmc::lanes::isa_name(i)) == isa) runnable = pfmc::lanes::kernels_for(i) != nullptr;
+      }
+      if (runnable) {
+        EXPECT_NE(version.out.find(std::string("step loop ") + isa + ")"), std::string::npos) << version.out;
+      }
       ASSERT_EQ(r.code, 0) << n << " parafoils, " << isa << ": " << r.err;
       if (summary.empty()) {
         summary = slurp(out / "summary.json");

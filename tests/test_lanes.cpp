@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <random>
@@ -31,17 +32,21 @@ std::uint64_t bits(double x) {
   return b;
 }
 
-/// Same bits, or both NaN (the payload of a NaN is not specified by the scalar code either).
+/// Same bits, NaNs included (a NaN's sign shows in the CSV files as "-nan").
 ::testing::AssertionResult same(double want, double got) {
-  if (bits(want) == bits(got) || (std::isnan(want) && std::isnan(got))) return ::testing::AssertionSuccess();
+  if (bits(want) == bits(got)) return ::testing::AssertionSuccess();
   return ::testing::AssertionFailure() << "want " << want << " (0x" << std::hex << bits(want) << "), got " << got
                                        << " (0x" << bits(got) << ")";
 }
 
+/// The sets this processor runs (a set it lacks cannot be tested here: the
+/// test says so on its output).
 std::vector<const Kernels*> available() {
   std::vector<const Kernels*> out;
-  for (Isa isa : {Isa::generic, Isa::avx2, Isa::avx512})
+  for (Isa isa : {Isa::generic, Isa::avx2, Isa::avx512}) {
     if (const Kernels* k = pfmc::lanes::kernels_for(isa)) out.push_back(k);
+    else std::printf("instruction set %s: not on this processor, not tested\n", pfmc::lanes::isa_name(isa));
+  }
   return out;
 }
 
@@ -63,12 +68,6 @@ std::vector<double> arguments(double span) {
 }
 
 }  // namespace
-
-TEST(Lanes, TheChosenSetIsOneThisProcessorRuns) {
-  const Kernels& k = pfmc::lanes::kernels();
-  EXPECT_EQ(pfmc::lanes::kernels_for(k.isa), &k) << pfmc::lanes::isa_name(k.isa);
-  ASSERT_NE(pfmc::lanes::kernels_for(Isa::generic), nullptr);  // baseline x86-64 always runs
-}
 
 TEST(Lanes, SinCosEveryLaneHasTheScalarBits) {
   const std::vector<double> x = arguments(40.0);
@@ -109,6 +108,30 @@ TEST(Lanes, AtanAndAtan2EveryLaneHasTheScalarBits) {
                         << ") " << r2.message();
         }
       }
+    }
+  }
+}
+
+TEST(Lanes, Atan2OfEverySpecialPairHasTheScalarBits) {
+  const double inf = std::numeric_limits<double>::infinity(), nan = std::numeric_limits<double>::quiet_NaN();
+  const std::vector<double> sv = {0.0, -0.0, inf, -inf, nan, -nan, 1e-310, -1e-310, 1.0, -1.0, 1e300, -1e300, 2e300};
+  std::vector<double> ys, xs;
+  for (double y : sv)
+    for (double x : sv) {
+      ys.push_back(y);
+      xs.push_back(x);
+    }
+  while (ys.size() % kWidth != 0) {
+    ys.push_back(1.0);
+    xs.push_back(2.0);
+  }
+  for (const Kernels* k : available()) {
+    SCOPED_TRACE(pfmc::lanes::isa_name(k->isa));
+    for (std::size_t i = 0; i < ys.size(); i += kWidth) {
+      double r[kWidth];
+      k->atan2(&ys[i], &xs[i], r);
+      for (int l = 0; l < kWidth; ++l)
+        EXPECT_TRUE(same(pfmc::fm::atan2(ys[i + l], xs[i + l]), r[l])) << "atan2(" << ys[i + l] << ", " << xs[i + l] << ")";
     }
   }
 }
@@ -163,6 +186,10 @@ TEST(Lanes, ActuateEveryLaneMatchesTheScalarPipeline_Eq1_Eq3_Eq7_Eq8) {
         p.max_airspeed_rate_mps2 = in(0.2, 3.0);
         p.steep_glide_ratio = in(1.0, 2.5);
         p.shallow_glide_ratio = p.steep_glide_ratio + in(0.5, 3.0);
+        if (trial % 97 == 0) {  // inverted ranges, which validation refuses: still std::clamp's result
+          std::swap(p.min_airspeed_mps, p.max_airspeed_mps);
+          std::swap(p.steep_glide_ratio, p.shallow_glide_ratio);
+        }
         const pfmc::VehicleLimits& lim = limits.emplace_back(p);
         b.limits[l] = &lim;
         b.horizon_s[l] = p.response_time_s;
@@ -202,11 +229,13 @@ TEST(Lanes, ActuateEveryLaneMatchesTheScalarPipeline_Eq1_Eq3_Eq7_Eq8) {
       const pfmc::lanes::ActuateBlock before = b;
       k->actuate(b, dt);
       for (int l = 0; l < kWidth; ++l) {
-        if (!b.active[l]) {
-          EXPECT_EQ(std::memcmp(&before.heading_rad[l], &b.heading_rad[l], sizeof(double)), 0);
-          EXPECT_TRUE(same(before.airspeed_mps[l], b.airspeed_mps[l]));
-          EXPECT_TRUE(same(before.va_x_mps[l], b.va_x_mps[l]));
-          EXPECT_TRUE(same(before.max_turn_accel_seen_mps2[l], b.max_turn_accel_seen_mps2[l]));
+        if (!b.active[l]) {  // every output of an inactive lane keeps its bits
+          for (auto field : {&pfmc::lanes::ActuateBlock::heading_rad, &pfmc::lanes::ActuateBlock::gamma_rad,
+                             &pfmc::lanes::ActuateBlock::airspeed_mps, &pfmc::lanes::ActuateBlock::turn_rate_rad_s,
+                             &pfmc::lanes::ActuateBlock::va_x_mps, &pfmc::lanes::ActuateBlock::va_y_mps,
+                             &pfmc::lanes::ActuateBlock::va_z_mps, &pfmc::lanes::ActuateBlock::va_h_mps,
+                             &pfmc::lanes::ActuateBlock::max_turn_accel_seen_mps2})
+            ASSERT_TRUE(same((before.*field)[l], (b.*field)[l])) << "trial " << trial << " lane " << l;
           continue;
         }
         const pfmc::VehicleLimits lim(vp[l]);
@@ -285,7 +314,7 @@ TEST(Lanes, PairsMatchTheOnePairAtATimeLoop_Eq22_Eq23) {
     std::uniform_real_distribution<double> u01(0.0, 1.0);
     int pushes = 0, stacked = 0;
     for (int trial = 0; trial < 6000; ++trial) {
-      const int n = 2 + trial % 11;
+      const int n = trial % 13;  // 0 and 1: no pairs at all
       const double spread = trial % 5 == 0 ? 0.4 : trial % 5 == 1 ? 400.0 : 80.0;
       std::vector<std::int64_t> active(n);
       std::vector<pfmc::Vec3> p(n), v(n);
@@ -296,7 +325,11 @@ TEST(Lanes, PairsMatchTheOnePairAtATimeLoop_Eq22_Eq23) {
                               : pfmc::Vec3(8.0 + 6.0 * u01(rng), 4.0 * u01(rng) - 2.0, -3.0 - 2.0 * u01(rng));
       }
       if (trial % 11 == 3 && n > 1) p[1] = p[0];  // exactly stacked
-      std::vector<double> px(n), py(n), pz(n), vx(n), vy(n), vz(n), rx(n, -9.0), ry(n, -9.0), near(n, -9.0);
+      std::vector<double> px(n), py(n), pz(n), vx(n), vy(n), vz(n);
+      // Outputs with a guard on each side: the kernel writes n values, no more.
+      constexpr double kGuard = -12345.0;
+      std::vector<double> rx_g(n + 16, kGuard), ry_g(n + 16, kGuard), near_g(n + 16, kGuard);
+      double *rx = rx_g.data() + 8, *ry = ry_g.data() + 8, *near = near_g.data() + 8;
       for (int i = 0; i < n; ++i) {
         px[i] = p[i].x();
         py[i] = p[i].y();
@@ -316,12 +349,18 @@ TEST(Lanes, PairsMatchTheOnePairAtATimeLoop_Eq22_Eq23) {
       io.v_x_mps = vx.data();
       io.v_y_mps = vy.data();
       io.v_z_mps = vz.data();
-      io.rep_x_m = rx.data();
-      io.rep_y_m = ry.data();
-      io.nearest_sq_m2 = near.data();
+      io.rep_x_m = rx;
+      io.rep_y_m = ry;
+      io.nearest_sq_m2 = near;
       io.scratch = scratch.data();
       io.mask_scratch = masks.data();
       k->pairs(io, prm);
+      for (int g = 0; g < 8; ++g) {
+        for (const std::vector<double>* out : {&rx_g, &ry_g, &near_g}) {
+          ASSERT_EQ((*out)[g], kGuard) << "trial " << trial << ": written before the first parafoil";
+          ASSERT_EQ((*out)[n + 8 + g], kGuard) << "trial " << trial << ": written past the last parafoil";
+        }
+      }
       std::vector<pfmc::Vec2> rep;
       std::vector<double> nearest;
       pairs_reference(n, active, p, v, prm, rep, nearest);
