@@ -41,3 +41,13 @@ add_dependencies(test_campaign pfmc)
 pfmc_test(test_stats LABELS unit)
 pfmc_test(test_compare LABELS statistics)
 add_dependencies(test_compare pfmc)
+
+# The AVX2 and AVX-512 kernel objects define nothing global but their kernel
+# table: no inline function, template or static constructor compiled for a
+# wider instruction set can be picked by the linker for baseline code.
+foreach(isa avx2 avx512)
+  add_test(NAME lanes.${isa}_object_exports_only_its_kernel_table
+    COMMAND sh -c "out=$(nm -C --defined-only \"$1\" | awk '$2 ~ /[A-Z]/') && echo \"$out\" && test \"$(echo \"$out\" | wc -l)\" -eq 1 && echo \"$out\" | grep -q ' pfmc::lanes::${isa}::kKernels$'" sh $<TARGET_OBJECTS:pfmc_lanes_${isa}>
+    COMMAND_EXPAND_LISTS)
+  set_tests_properties(lanes.${isa}_object_exports_only_its_kernel_table PROPERTIES LABELS unit)
+endforeach()
