@@ -11,11 +11,9 @@
 // No FMA is used (the project builds without -march), so the compiler cannot
 // contract them differently from one build to the next.
 //
-// Sources of the constants: the sin/cos kernels and the π/2 splitting are
-// those of fdlibm (Sun Microsystems, 1993, k_sin.c, k_cos.c, e_rem_pio2.c);
-// the exp reduction and polynomial are fdlibm's e_exp.c; the atan rational
-// approximation is Cephes atan.c (S. L. Moshier, 1984–2000). Their accuracy
-// claims are theirs; ours are measured in the tests.
+// The constants and their sources (fdlibm, Cephes) are in
+// core/kernel_constants.hpp, shared with the SIMD versions in core/simd.hpp.
+// Their authors' accuracy claims are theirs; ours are measured in the tests.
 //
 // Arguments beyond the reduction's range (|x| > 2^20·π/2 for sin/cos, |x| >
 // 708 for exp) and non-finite arguments go to <cmath>, so every function is
@@ -24,15 +22,15 @@
 #include <cmath>
 #include <cstdint>
 
+#include "core/kernel_constants.hpp"
+
 namespace pfmc::fm {
 
 namespace detail {
 
 // sin on [−π/4, π/4]: r + r³ (S1 + r² (S2 + …)), fdlibm k_sin.c.
 inline double kernel_sin(double r) {
-  constexpr double S1 = -1.66666666666666324348e-01, S2 = 8.33333333332248946124e-03,
-                   S3 = -1.98412698298579493134e-04, S4 = 2.75573137070700676789e-06,
-                   S5 = -2.50507602534068634195e-08, S6 = 1.58969099521155010221e-10;
+  using namespace constants::sin_kernel;
   const double z = r * r;
   const double p = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
   return r + z * r * (S1 + z * p);
@@ -42,9 +40,7 @@ inline double kernel_sin(double r) {
 // the subtraction 1 − r²/2 loses a bit; fdlibm splits off a representable
 // part qx of r²/2 first so that 1 − qx is exact.
 inline double kernel_cos(double r) {
-  constexpr double C1 = 4.16666666666666019037e-02, C2 = -1.38888888888741095749e-03,
-                   C3 = 2.48015872894767294178e-05, C4 = -2.75573143513906633035e-07,
-                   C5 = 2.08757232129817482790e-09, C6 = -1.13596475577881948265e-11;
+  using namespace constants::cos_kernel;
   const double z = r * r;
   const double p = z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
   const double ar = std::fabs(r);
@@ -66,16 +62,13 @@ inline double kernel_cos(double r) {
 
 /// sin x and cos x [x in rad] together.
 inline void sincos(double x, double& s, double& c) {
-  constexpr double kInvPio2 = 6.36619772367581382433e-01;
-  // π/2 in three 33-bit parts (fdlibm e_rem_pio2.c): k·part is exact for |k| < 2^20.
-  constexpr double kPio2_1 = 1.57079632673412561417e+00, kPio2_2 = 6.07710050630396597660e-11,
-                   kPio2_3 = 2.02226624871116645580e-21;
-  if (std::fabs(x) <= 0.78539816339744830962) {  // |x| ≤ π/4 (every flight-path angle): no reduction
+  using namespace constants::pio2;
+  if (std::fabs(x) <= kPio4) {  // |x| ≤ π/4 (every flight-path angle): no reduction
     s = detail::kernel_sin(x);
     c = detail::kernel_cos(x);
     return;
   }
-  if (!(std::fabs(x) < 1.6e6)) {  // also NaN and ±inf
+  if (!(std::fabs(x) < kMaxReduced)) {  // also NaN and ±inf
     s = std::sin(x);
     c = std::cos(x);
     return;
@@ -105,17 +98,7 @@ inline double cos(double x) {
 
 /// atan x [rad], in [−π/2, π/2].
 inline double atan(double x) {
-  // Cephes atan.c: atan t = t + t³ P(t²)/Q(t²) on 0 ≤ t ≤ 0.66, reduced from
-  // larger t by π/4 + atan((t−1)/(t+1)) or π/2 − atan(1/t).
-  constexpr double P0 = -8.750608600031904122785e-01, P1 = -1.615753718733365076637e+01,
-                   P2 = -7.500855792314704667340e+01, P3 = -1.228866684490136173410e+02,
-                   P4 = -6.485021904942025371773e+01;
-  constexpr double Q0 = 2.485846490142306297962e+01, Q1 = 1.650270098316988542046e+02,
-                   Q2 = 4.328810604912902668951e+02, Q3 = 4.853903996359136964868e+02,
-                   Q4 = 1.945506571482613964425e+02;
-  constexpr double kT3P8 = 2.41421356237309504880;  // tan 3π/8
-  constexpr double kMoreBits = 6.123233995736765886130e-17;  // π/2 − fl(π/2)
-  constexpr double kPio2 = 1.57079632679489661923, kPio4 = 7.85398163397448309616e-01;
+  using namespace constants::atan_rational;
   if (std::isnan(x)) return x;
   const bool neg = x < 0.0;
   double t = std::fabs(x), base = 0.0, extra = 0.0;
@@ -137,8 +120,7 @@ inline double atan(double x) {
 
 /// atan2(y, x) [rad], in (−π, π], with the C library's result for zeros, infinities and NaN.
 inline double atan2(double y, double x) {
-  constexpr double kPi = 3.14159265358979323846, kPio2 = 1.57079632679489661923;
-  constexpr double kPiLo = 1.2246467991473532e-16;  // π − fl(π)
+  using namespace constants::atan2_quadrants;
   const double ax = std::fabs(x), ay = std::fabs(y);
   if (!(ax > 0.0 && ay > 0.0 && ax < 1e300 && ay < 1e300)) return std::atan2(y, x);
   if (ay <= ax) {
@@ -153,14 +135,8 @@ inline double atan2(double y, double x) {
 
 /// e^x.
 inline double exp(double x) {
-  // fdlibm e_exp.c: x = k ln2 + r, |r| ≤ ln2/2, e^r from a rational form of
-  // a degree-5 minimax polynomial R(r²), then scaled by 2^k through the exponent bits.
-  constexpr double kLn2Hi = 6.93147180369123816490e-01, kLn2Lo = 1.90821492927058770002e-10;
-  constexpr double kInvLn2 = 1.44269504088896338700e+00;
-  constexpr double P1 = 1.66666666666666019037e-01, P2 = -2.77777777770155933842e-03,
-                   P3 = 6.61375632143793436117e-05, P4 = -1.65339022054652515390e-06,
-                   P5 = 4.13813679705723846039e-08;
-  if (!(std::fabs(x) < 708.0)) return std::exp(x);  // also NaN and ±inf
+  using namespace constants::exp_reduction;
+  if (!(std::fabs(x) < kMaxArgument)) return std::exp(x);  // also NaN and ±inf
   const std::int64_t k = static_cast<std::int64_t>(x * kInvLn2 + (x < 0.0 ? -0.5 : 0.5));
   const double kd = static_cast<double>(k);
   const double hi = x - kd * kLn2Hi, lo = kd * kLn2Lo;

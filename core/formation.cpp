@@ -64,7 +64,7 @@ Vec2 velocity_term_mps2(double lambda_s, double eta_s, const Vec2& v_i_mps,
 }
 
 double repulsion_weight(double distance_m) {
-  return 200.0 * fm::exp(distance_m * (-1.5 / 13.5));
+  return kRepulsionScale * fm::exp(distance_m * kRepulsionExponent_per_m);
 }
 
 Vec2 repulsion_sum_m(const Vec2* rel_m, int n_rel) {

@@ -136,7 +136,7 @@ PFMC_SIMD_INLINE Push push(vl m, vd px, vd py, vd pz, vd qx, vd qy, vd qz, const
   hy = select(m3, vd{}, hy);
   h2 = select(m3, splat(1.0), h2);
   const vd d = simd::sqrt(d2);
-  const vd weight = 200.0 * simd::exp(d * (-1.5 / 13.5));  // repulsion_weight (core/formation.cpp), Eq. 23
+  const vd weight = kRepulsionScale * simd::exp(d * kRepulsionExponent_per_m);  // repulsion_weight, Eq. 23
   const vd coef = weight * d / simd::sqrt(h2);
   out.w_x = coef * hx;
   out.w_y = coef * hy;

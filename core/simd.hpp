@@ -17,12 +17,16 @@
 #include <cstdint>
 #include <cstring>
 
+#include "core/kernel_constants.hpp"
+
 #include <immintrin.h>
 
 #define PFMC_SIMD_INLINE static inline __attribute__((always_inline))
 
 namespace pfmc::simd {
 namespace {
+
+namespace constants = pfmc::fm::constants;
 
 // The native width: one register. (Wider GCC vectors on a narrower set are
 // lowered lane by lane in places, several times slower than scalar code.)
@@ -99,18 +103,14 @@ PFMC_SIMD_INLINE vd trunc_small(vd y, vl& bits) {
 // ---- fastmath.hpp, lane by lane ---------------------------------------------
 
 PFMC_SIMD_INLINE vd kernel_sin(vd r) {
-  constexpr double S1 = -1.66666666666666324348e-01, S2 = 8.33333333332248946124e-03,
-                   S3 = -1.98412698298579493134e-04, S4 = 2.75573137070700676789e-06,
-                   S5 = -2.50507602534068634195e-08, S6 = 1.58969099521155010221e-10;
+  using namespace constants::sin_kernel;
   const vd z = r * r;
   const vd p = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
   return r + z * r * (S1 + z * p);
 }
 
 PFMC_SIMD_INLINE vd kernel_cos(vd r) {
-  constexpr double C1 = 4.16666666666666019037e-02, C2 = -1.38888888888741095749e-03,
-                   C3 = 2.48015872894767294178e-05, C4 = -2.75573143513906633035e-07,
-                   C5 = 2.08757232129817482790e-09, C6 = -1.13596475577881948265e-11;
+  using namespace constants::cos_kernel;
   const vd z = r * r;
   const vd p = z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
   const vd ar = abs(r);
@@ -124,11 +124,9 @@ PFMC_SIMD_INLINE vd kernel_cos(vd r) {
 }
 
 PFMC_SIMD_INLINE void sincos(vd x, vd& s, vd& c) {
-  constexpr double kInvPio2 = 6.36619772367581382433e-01;
-  constexpr double kPio2_1 = 1.57079632673412561417e+00, kPio2_2 = 6.07710050630396597660e-11,
-                   kPio2_3 = 2.02226624871116645580e-21;
+  using namespace constants::pio2;
   const vd ax = abs(x);
-  const vl small = ax <= 0.78539816339744830962;
+  const vl small = ax <= kPio4;
   vl kbits;
   const vd kd = trunc_small(x * kInvPio2 + select(x < 0.0, splat(-0.5), splat(0.5)), kbits);
   const vd r = select(small, x, ((x - kd * kPio2_1) - kd * kPio2_2) - kd * kPio2_3);
@@ -138,7 +136,7 @@ PFMC_SIMD_INLINE void sincos(vd x, vd& s, vd& c) {
   const vd s0 = select(swap, cr, sr), c0 = select(swap, sr, cr);
   s = select((q & 2) != 0, -s0, s0);
   c = select((q == 1) | (q == 2), -c0, c0);
-  if (const unsigned out = mask_bits(~(ax < 1.6e6))) [[unlikely]] {  // also NaN and ±inf
+  if (const unsigned out = mask_bits(~(ax < kMaxReduced))) [[unlikely]] {  // also NaN and ±inf
     double xs[kLanes], ss[kLanes], cs[kLanes];
     store(xs, x);
     store(ss, s);
@@ -153,15 +151,7 @@ PFMC_SIMD_INLINE void sincos(vd x, vd& s, vd& c) {
 }
 
 PFMC_SIMD_INLINE vd atan(vd x) {
-  constexpr double P0 = -8.750608600031904122785e-01, P1 = -1.615753718733365076637e+01,
-                   P2 = -7.500855792314704667340e+01, P3 = -1.228866684490136173410e+02,
-                   P4 = -6.485021904942025371773e+01;
-  constexpr double Q0 = 2.485846490142306297962e+01, Q1 = 1.650270098316988542046e+02,
-                   Q2 = 4.328810604912902668951e+02, Q3 = 4.853903996359136964868e+02,
-                   Q4 = 1.945506571482613964425e+02;
-  constexpr double kT3P8 = 2.41421356237309504880;
-  constexpr double kMoreBits = 6.123233995736765886130e-17;
-  constexpr double kPio2 = 1.57079632679489661923, kPio4 = 7.85398163397448309616e-01;
+  using namespace constants::atan_rational;
   const vd t0 = abs(x);
   const vl big = t0 > kT3P8;
   const vl mid = ~big & (t0 > 0.66);
@@ -176,8 +166,7 @@ PFMC_SIMD_INLINE vd atan(vd x) {
 }
 
 PFMC_SIMD_INLINE vd atan2(vd y, vd x) {
-  constexpr double kPi = 3.14159265358979323846, kPio2 = 1.57079632679489661923;
-  constexpr double kPiLo = 1.2246467991473532e-16;
+  using namespace constants::atan2_quadrants;
   const vd ax = abs(x), ay = abs(y);
   const vl flat = ay <= ax;
   const vd a = atan(select(flat, y, x) / select(flat, x, y));
@@ -196,11 +185,7 @@ PFMC_SIMD_INLINE vd atan2(vd y, vd x) {
 }
 
 PFMC_SIMD_INLINE vd exp(vd x) {
-  constexpr double kLn2Hi = 6.93147180369123816490e-01, kLn2Lo = 1.90821492927058770002e-10;
-  constexpr double kInvLn2 = 1.44269504088896338700e+00;
-  constexpr double P1 = 1.66666666666666019037e-01, P2 = -2.77777777770155933842e-03,
-                   P3 = 6.61375632143793436117e-05, P4 = -1.65339022054652515390e-06,
-                   P5 = 4.13813679705723846039e-08;
+  using namespace constants::exp_reduction;
   vl kbits;
   const vd kd = trunc_small(x * kInvLn2 + select(x < 0.0, splat(-0.5), splat(0.5)), kbits);
   const vd hi = x - kd * kLn2Hi, lo = kd * kLn2Lo;
@@ -211,7 +196,7 @@ PFMC_SIMD_INLINE vd exp(vd x) {
   // 2^k through the exponent field, modulo 2^64 as in the scalar code (unsigned: no overflow).
   using vu = std::uint64_t __attribute__((vector_size(8 * kLanes)));
   const vd res = __builtin_bit_cast(vd, __builtin_bit_cast(vu, er) + (__builtin_bit_cast(vu, kbits) << 52));
-  if (const unsigned out = mask_bits(~(abs(x) < 708.0))) [[unlikely]] {  // also NaN and ±inf
+  if (const unsigned out = mask_bits(~(abs(x) < kMaxArgument))) [[unlikely]] {  // also NaN and ±inf
     double xs[kLanes], rs[kLanes];
     store(xs, x);
     store(rs, res);
