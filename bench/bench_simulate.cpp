@@ -61,17 +61,7 @@ void BM_ActuateKernel(benchmark::State& state) {
   vp.max_airspeed_rate_mps2 = 1.0;
   const pfmc::VehicleLimits lim(vp);
   for (int l = 0; l < pfmc::lanes::kWidth; ++l) {
-    b.limits[l] = &lim;
-    b.horizon_s[l] = vp.response_time_s;
-    b.inv_response_time_s[l] = lim.inv_response_time_s;
-    b.tan_gamma_steep[l] = lim.tan_gamma_steep;
-    b.tan_gamma_shallow[l] = lim.tan_gamma_shallow;
-    b.min_airspeed_mps[l] = vp.min_airspeed_mps;
-    b.max_airspeed_mps[l] = vp.max_airspeed_mps;
-    b.max_turn_accel_mps2[l] = lim.max_turn_accel_mps2;
-    b.max_turn_rate_rad_s[l] = vp.max_turn_rate_rad_s;
-    b.max_gamma_rate_rad_s[l] = vp.max_gamma_rate_rad_s;
-    b.max_airspeed_rate_mps2[l] = vp.max_airspeed_rate_mps2;
+    pfmc::lanes::set_vehicle(b, l, lim);
     b.active[l] = l < 6 ? -1 : 0;
     b.v_x_mps[l] = 10.0 + l;
     b.v_y_mps[l] = 3.0 - l;

@@ -1,5 +1,7 @@
 #include "core/lanes.hpp"
 
+#include "core/vehicle.hpp"
+
 #include <cstdlib>
 #include <cstring>
 #include <initializer_list>
@@ -9,6 +11,21 @@ namespace pfmc::lanes {
 namespace generic { extern const Kernels kKernels; }
 namespace avx2 { extern const Kernels kKernels; }
 namespace avx512 { extern const Kernels kKernels; }
+
+void set_vehicle(ActuateBlock& b, int l, const VehicleLimits& lim) {
+  const VehicleParams& vp = *lim.params;
+  b.limits[l] = &lim;
+  b.horizon_s[l] = vp.response_time_s;
+  b.inv_response_time_s[l] = lim.inv_response_time_s;
+  b.tan_gamma_steep[l] = lim.tan_gamma_steep;
+  b.tan_gamma_shallow[l] = lim.tan_gamma_shallow;
+  b.min_airspeed_mps[l] = vp.min_airspeed_mps;
+  b.max_airspeed_mps[l] = vp.max_airspeed_mps;
+  b.max_turn_accel_mps2[l] = lim.max_turn_accel_mps2;
+  b.max_turn_rate_rad_s[l] = vp.max_turn_rate_rad_s;
+  b.max_gamma_rate_rad_s[l] = vp.max_gamma_rate_rad_s;
+  b.max_airspeed_rate_mps2[l] = vp.max_airspeed_rate_mps2;
+}
 
 int pair_lanes(int n_parafoils) {
   const int pairs = n_parafoils * (n_parafoils - 1) / 2;

@@ -16,6 +16,7 @@
 
 namespace pfmc {
 struct VehicleLimits;
+struct VehicleParams;
 }
 
 namespace pfmc::lanes {
@@ -46,6 +47,11 @@ struct alignas(64) ActuateBlock {
   /// Running maximum of V |φ̇| over the run's steps [m/s²].
   double max_turn_accel_seen_mps2[kWidth];
 };
+
+/// Sets lane l's per-vehicle constants from the vehicle's limits (which
+/// must outlive the block: the generic kernels read them through b.limits).
+struct ActuateBlock;
+void set_vehicle(ActuateBlock& b, int l, const VehicleLimits& lim);
 
 /// Separation (Eq. 22–23 at the predicted closest approach): for every
 /// airborne pair i < j, the closest approach within the look-ahead and, inside

@@ -199,17 +199,7 @@ Run::Run(const Scenario& sc_, const RunInputs& in_, StepObserver* observer_)
     const VehicleLimits& lim = limits[i < n ? i : 0];
     lanes::ActuateBlock& b = act[i / lanes::kWidth];
     const int l = i % lanes::kWidth;
-    b.limits[l] = &lim;
-    b.horizon_s[l] = vp.response_time_s;
-    b.inv_response_time_s[l] = lim.inv_response_time_s;
-    b.tan_gamma_steep[l] = lim.tan_gamma_steep;
-    b.tan_gamma_shallow[l] = lim.tan_gamma_shallow;
-    b.min_airspeed_mps[l] = vp.min_airspeed_mps;
-    b.max_airspeed_mps[l] = vp.max_airspeed_mps;
-    b.max_turn_accel_mps2[l] = lim.max_turn_accel_mps2;
-    b.max_turn_rate_rad_s[l] = vp.max_turn_rate_rad_s;
-    b.max_gamma_rate_rad_s[l] = vp.max_gamma_rate_rad_s;
-    b.max_airspeed_rate_mps2[l] = vp.max_airspeed_rate_mps2;
+    lanes::set_vehicle(b, l, lim);
     b.active[l] = 0;
     b.v_x_mps[l] = b.v_y_mps[l] = vp.trim_airspeed_mps;
     b.u_x_mps2[l] = b.u_y_mps2[l] = b.wind_est_x_mps[l] = b.wind_est_y_mps[l] = 0.0;

@@ -191,17 +191,7 @@ TEST(Lanes, ActuateEveryLaneMatchesTheScalarPipeline_Eq1_Eq3_Eq7_Eq8) {
           std::swap(p.steep_glide_ratio, p.shallow_glide_ratio);
         }
         const pfmc::VehicleLimits& lim = limits.emplace_back(p);
-        b.limits[l] = &lim;
-        b.horizon_s[l] = p.response_time_s;
-        b.inv_response_time_s[l] = lim.inv_response_time_s;
-        b.tan_gamma_steep[l] = lim.tan_gamma_steep;
-        b.tan_gamma_shallow[l] = lim.tan_gamma_shallow;
-        b.min_airspeed_mps[l] = p.min_airspeed_mps;
-        b.max_airspeed_mps[l] = p.max_airspeed_mps;
-        b.max_turn_accel_mps2[l] = lim.max_turn_accel_mps2;
-        b.max_turn_rate_rad_s[l] = p.max_turn_rate_rad_s;
-        b.max_gamma_rate_rad_s[l] = p.max_gamma_rate_rad_s;
-        b.max_airspeed_rate_mps2[l] = p.max_airspeed_rate_mps2;
+        pfmc::lanes::set_vehicle(b, l, lim);
         b.active[l] = u01(rng) < 0.8 ? -1 : 0;
         // Headings near ±π and commands across the cut exercise the wrap.
         st[l].heading_rad = u01(rng) < 0.3 ? (u01(rng) < 0.5 ? 1.0 : -1.0) * in(3.0, 3.14159265358979) : in(-3.14, 3.14);
