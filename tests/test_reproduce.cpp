@@ -1,10 +1,14 @@
 // The committed paper report is a golden record: the current code must
 // reproduce its runs bit for bit. Optimisations of the step loop (stage
 // loops, SIMD lanes, instruction sets picked at run time) are meant to change
-// no result; this is where a change that does shows up. A deliberate change
-// of the model regenerates reports/paper/ (scripts/main-job.sh) in the same commit.
+// no result; this is where a change that does shows up. The records are in
+// tests/data/paper_golden.jsonl (runs 0–49 of both cases and every run that
+// did not land, taken from reports/paper/runs.jsonl, which is too large to
+// commit). A deliberate change of the model reruns scripts/main-job.sh and
+// scripts/update-golden.sh and commits both in the same commit.
 #include <cstdlib>
 #include <fstream>
+#include <set>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -26,9 +30,8 @@ struct Golden {
 const Golden& golden() {
   static const Golden g = [] {
     Golden out{pfmc::load_campaign(std::string(PFMC_SOURCE_DIR) + "/reports/paper/campaign.json"), {}};
-    std::ifstream f(std::string(PFMC_SOURCE_DIR) + "/reports/paper/runs.jsonl");
+    std::ifstream f(std::string(PFMC_SOURCE_DIR) + "/tests/data/paper_golden.jsonl");
     std::string line;
-    std::getline(f, line);  // header
     while (std::getline(f, line)) out.records.push_back(json::parse(line));
     return out;
   }();
@@ -53,16 +56,14 @@ void expect_reproduced(const json& rec) {
 
 }  // namespace
 
-TEST(PaperReport, FirstHundredRunsOfEachCaseReproduceBitForBit) {
-  const Golden& g = golden();
-  ASSERT_EQ(g.records.size(), 4000u);
+TEST(PaperReport, FirstFiftyRunsOfEachCaseReproduceBitForBit) {
   int checked = 0;
-  for (const json& rec : g.records) {
-    if (rec.at("run").get<std::uint64_t>() >= 100) break;  // records are in run order
+  for (const json& rec : golden().records) {
+    if (rec.at("run").get<std::uint64_t>() >= 50) continue;
     expect_reproduced(rec);
     ++checked;
   }
-  EXPECT_EQ(checked, 200);
+  EXPECT_EQ(checked, 100);
 }
 
 TEST(PaperReport, EveryRunThatDidNotLandReproducesBitForBit) {
@@ -74,6 +75,19 @@ TEST(PaperReport, EveryRunThatDidNotLandReproducesBitForBit) {
     ++checked;
   }
   EXPECT_GE(checked, 20);  // 34 in the committed report
+}
+
+TEST(PaperReport, TheGoldenRecordsAreThoseOfTheCampaignRunsWhereTheyExist) {
+  // reports/paper/runs.jsonl is not committed (scripts/main-job.sh writes it);
+  // where it exists, every golden record must be one of its lines.
+  std::ifstream f(std::string(PFMC_SOURCE_DIR) + "/reports/paper/runs.jsonl");
+  if (!f) GTEST_SKIP() << "reports/paper/runs.jsonl not written yet (scripts/main-job.sh)";
+  std::set<std::string> lines;
+  std::string line;
+  std::getline(f, line);  // header
+  while (std::getline(f, line)) lines.insert(line);
+  ASSERT_EQ(lines.size(), 4000u);
+  for (const json& rec : golden().records) EXPECT_TRUE(lines.count(rec.dump())) << "run " << rec.at("run") << " " << rec.at("case");
 }
 
 TEST(PaperReport, RunsOnTheInstructionSetAskedFor) {
