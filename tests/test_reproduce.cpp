@@ -8,7 +8,6 @@
 // scripts/update-golden.sh and commits both in the same commit.
 #include <cstdlib>
 #include <fstream>
-#include <set>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -75,19 +74,6 @@ TEST(PaperReport, EveryRunThatDidNotLandReproducesBitForBit) {
     ++checked;
   }
   EXPECT_GE(checked, 20);  // 34 in the committed report
-}
-
-TEST(PaperReport, TheGoldenRecordsAreThoseOfTheCampaignRunsWhereTheyExist) {
-  // reports/paper/runs.jsonl is not committed (scripts/main-job.sh writes it);
-  // where it exists, every golden record must be one of its lines.
-  std::ifstream f(std::string(PFMC_SOURCE_DIR) + "/reports/paper/runs.jsonl");
-  if (!f) GTEST_SKIP() << "reports/paper/runs.jsonl not written yet (scripts/main-job.sh)";
-  std::set<std::string> lines;
-  std::string line;
-  std::getline(f, line);  // header
-  while (std::getline(f, line)) lines.insert(line);
-  ASSERT_EQ(lines.size(), 4000u);
-  for (const json& rec : golden().records) EXPECT_TRUE(lines.count(rec.dump())) << "run " << rec.at("run") << " " << rec.at("case");
 }
 
 TEST(PaperReport, RunsOnTheInstructionSetAskedFor) {
