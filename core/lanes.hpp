@@ -1,8 +1,8 @@
 #pragma once
-// The step loop's per-parafoil stages, eight parafoils at a time (one per
-// SIMD lane). simulate() gathers the lanes of a block, calls a kernel and
-// scatters the results back; a run with more than eight parafoils uses
-// several blocks.
+// Two stages of the step loop in SIMD lanes: actuation eight parafoils at a
+// time (one per lane; a run with more than eight uses several blocks) and
+// separation one pair per lane. simulate() gathers the lanes, calls a
+// kernel and scatters the results back.
 //
 // Each kernel is built for AVX-512 and for AVX2 (core/lanes_kernels.cpp),
 // and once more as the plain scalar code for other processors
@@ -16,7 +16,6 @@
 
 namespace pfmc {
 struct VehicleLimits;
-struct VehicleParams;
 }
 
 namespace pfmc::lanes {
@@ -50,7 +49,6 @@ struct alignas(64) ActuateBlock {
 
 /// Sets lane l's per-vehicle constants from the vehicle's limits (which
 /// must outlive the block: the generic kernels read them through b.limits).
-struct ActuateBlock;
 void set_vehicle(ActuateBlock& b, int l, const VehicleLimits& lim);
 
 /// Separation (Eq. 22–23 at the predicted closest approach): for every
