@@ -80,6 +80,7 @@ class Run {
   void copy_actuation_inputs();  ///< into the blocks, for the kernels without actuate_from
   void integrate();  ///< also ends the step
   void scalar_events();
+  void hold_terrain_off(int i, double x_m, double y_m, double margin_m);
   RunResult finish();
 
  private:
@@ -95,7 +96,6 @@ class Run {
   const Graph graph;
   const ObstacleFinder obstacles;
   const TerrainBound terrain_bound;
-  const double terrain_slope;
   const double tan_plan;
   const double cos_plan;
   const double obstacle_reach_m;
@@ -105,7 +105,9 @@ class Run {
   std::vector<Vec2> x, v, wind, wind_est, gust, aim, land_off, u;
   std::vector<Vec3> va;          // air velocity (Eq. 1 without wind), refreshed after each actuation
   std::vector<double> va_h;      // its horizontal magnitude V cos γ [m/s]
-  std::vector<double> terrain_skip_m;  // flight the terrain test may still skip, in bound metres
+  // The terrain test's hold-off (integrate): the margin left [m], the bound's
+  // slope near where it was found [m/m], and the |Δx|+|Δy| still inside that [m].
+  std::vector<double> terrain_skip_m, terrain_skip_slope, terrain_skip_reach_m;
   // nearest_sq: squared predicted closest approach to anyone [m²]; distances are
   // compared squared throughout, as square roots were the step's bottleneck.
   std::vector<double> vz, height_agl, height_above_aim, avoid_w, nearest_sq;
@@ -187,7 +189,6 @@ Run::Run(const Scenario& sc_, const RunInputs& in_, StepObserver* observer_)
       graph(Graph::build(n, F.edges)),
       obstacles(terrain),
       terrain_bound(terrain),
-      terrain_slope(terrain_bound.slope_bound()),
       tan_plan(-1.0 / sc.energy.planning_glide_ratio),
       cos_plan(1.0 / std::sqrt(1.0 + tan_plan * tan_plan)),
       obstacle_reach_m(sc.svv.buffer_m),
@@ -201,6 +202,8 @@ Run::Run(const Scenario& sc_, const RunInputs& in_, StepObserver* observer_)
   va.resize(n);
   va_h.resize(n);
   terrain_skip_m.assign(n, -1.0);
+  terrain_skip_slope.assign(n, 0.0);
+  terrain_skip_reach_m.assign(n, -1.0);
   for (auto* a : {&vz, &height_agl, &height_above_aim, &avoid_w, &nearest_sq, &tan_gamma}) a->resize(n);
   obs_buf.resize(static_cast<std::size_t>(n) * std::max(n_peaks, 1));
   n_obs.resize(n);
@@ -780,20 +783,22 @@ void Run::integrate() {
     // strike height or further below than the smallest clearance so far, no
     // new minimum clearance over a mountain.
     // That level only falls as fast as the parafoil descends (the smallest
-    // clearance only shrinks, which raises it), and the bound changes by at
-    // most slope_bound per metre flown, so a margin found once is spent down
-    // step by step before the bound is evaluated again. The 1 µm kept back
-    // covers rounding: every skip is one the bound itself would have made.
-    terrain_skip_m[i] -= terrain_slope * (std::fabs(p.x() - p_old.x()) + std::fabs(p.y() - p_old.y())) +
-                         std::max(0.0, p_old.z() - p.z());
-    if (terrain_skip_m[i] > 0.0) continue;
+    // clearance only shrinks, which raises it), and within a reach of where
+    // the margin was found the bound changes by at most a local slope per
+    // metre flown, so the margin is spent down step by step before the bound
+    // is evaluated again. The 1 µm kept back covers rounding: every skip is
+    // one the bound itself would have made.
+    const double flown = std::fabs(p.x() - p_old.x()) + std::fabs(p.y() - p_old.y());
+    terrain_skip_m[i] -= terrain_skip_slope[i] * flown + std::max(0.0, p_old.z() - p.z());
+    terrain_skip_reach_m[i] -= flown;
+    if (terrain_skip_m[i] > 0.0 && terrain_skip_reach_m[i] > 0.0) continue;
     const double rise = p.z() - h0;
     const double level = std::isnan(r.min_terrain_clearance_m)
                              ? terrain.strike_height_m
                              : std::max(terrain.strike_height_m, rise - r.min_terrain_clearance_m);
     const double margin = terrain_bound.margin_m(p.x(), p.y(), std::min(rise, level));
     if (margin > 0.0) {
-      terrain_skip_m[i] = margin - 1e-6;
+      hold_terrain_off(i, p.x(), p.y(), margin - 1e-6);
       continue;
     }
     const double h_new = terrain_height_m(terrain, p.x(), p.y());
@@ -857,6 +862,23 @@ void Run::integrate() {
     scalar_events();
   }
   ++k;
+}
+
+/// Sets parafoil i's hold-off for a margin found at (x, y): of a few reaches,
+/// the one that lets it fly furthest before the next look at the bound.
+void Run::hold_terrain_off(int i, double x_m, double y_m, double margin_m) {
+  double best_flight = -1.0;
+  for (double reach_m = 25.0; reach_m <= 1600.0; reach_m *= 4.0) {
+    const double slope = terrain_bound.slope_within(x_m, y_m, reach_m);
+    const double flight = slope > 0.0 ? std::min(reach_m, margin_m / slope) : reach_m;
+    if (flight > best_flight) {
+      best_flight = flight;
+      terrain_skip_slope[i] = slope;
+      // Flown |Δx|+|Δy| bounds the distance from (x, y); a little is kept back for its rounding.
+      terrain_skip_reach_m[i] = reach_m * (1.0 - 1e-9);
+    }
+  }
+  terrain_skip_m[i] = margin_m;
 }
 
 void Run::scalar_events() {

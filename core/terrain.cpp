@@ -35,9 +35,34 @@ TerrainBound::TerrainBound(const TerrainParams& terrain) {
   // found on a 1e-5 grid), taken as 0.85. The cap at 1e6 only flattens f.
   // |Δ|₂ ≤ |Δx| + |Δy| makes it a bound per metre of either norm.
   for (const Peak& pk : terrain.peaks) {
-    terms_.push_back({pk.x_m, pk.y_m, 1.0 / pk.xs_m, 1.0 / pk.ys_m, std::max(0.0, pk.height_m)});
+    terms_.push_back({pk.x_m, pk.y_m, 1.0 / pk.xs_m, 1.0 / pk.ys_m, std::max(0.0, pk.height_m),
+                      1.0 / std::min(pk.xs_m, pk.ys_m)});
     slope_bound_ += std::max(0.0, pk.height_m) * 0.85 / std::min(pk.xs_m, pk.ys_m);
   }
+}
+
+double TerrainBound::steepness_beyond(double s_lo) {
+  // g(q) = 2√q P′/P² rises to 0.848911… at √q ≈ 0.69045 and falls after
+  // (tests/test_terrain.cpp checks both on a fine grid).
+  if (!(s_lo > 0.6905)) return 0.85;
+  const double q = s_lo * s_lo;
+  const double p = 1.0 + q * (1.0 + q * (0.5 + q * (1.0 / 6.0)));
+  const double dp = 1.0 + q * (1.0 + 0.5 * q);
+  // A relative 1e-9 more than g covers the few roundings above.
+  return std::min(0.85, 2.0 * s_lo * dp / (p * p) * (1.0 + 1e-9));
+}
+
+double TerrainBound::slope_within(double x_m, double y_m, double reach_m) const {
+  // Each term's gradient is at most h · g(q) / σ_min, with √q moving by at
+  // most reach/σ_min within the reach; g is taken at the nearest such √q.
+  double slope = 0.0;
+  for (const Term& t : terms_) {
+    const double u = (x_m - t.x_m) * t.inv_xs;
+    const double v = (y_m - t.y_m) * t.inv_ys;
+    const double s_lo = std::sqrt(u * u + v * v) - reach_m * t.inv_sigma_min;
+    slope += t.height_m * steepness_beyond(s_lo) * t.inv_sigma_min;
+  }
+  return slope * (1.0 + 1e-12);
 }
 
 void TerrainBound::fraction(double x_m, double y_m, double& num, double& den) const {

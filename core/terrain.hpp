@@ -39,10 +39,20 @@ class TerrainBound {
   /// |Δx| + |Δy|]: the bound moves by at most this times the distance moved,
   /// so a margin found once holds until that much has been flown.
   double slope_bound() const { return slope_bound_; }
+  /// A Lipschitz constant of the bound [m per m of |Δx| + |Δy|] that holds
+  /// everywhere within reach_m (Euclidean) of (x_m, y_m): far from the peaks
+  /// the bound is nearly flat, and slope_bound() is the worst case anywhere.
+  /// Never above slope_bound() (up to rounding).
+  double slope_within(double x_m, double y_m, double reach_m) const;
+  /// Upper bound of 2√q P′(q)/P(q)² over q ≥ s_lo² (s_lo may be negative),
+  /// the steepness of one term h/P(q) per unit of √q: 0.85 up to the
+  /// maximum at √q ≈ 0.6904, the (decreasing) value itself beyond.
+  static double steepness_beyond(double s_lo);
 
  private:
   struct Term {
     double x_m, y_m, inv_xs, inv_ys, height_m;  ///< centre, 1/σ, max(h_i, 0)
+    double inv_sigma_min;                       ///< 1/min(σ_x, σ_y) [1/m]
   };
   std::vector<Term> terms_;
   double slope_bound_ = 0.0;

@@ -345,3 +345,73 @@ TEST(Terrain, BoundMovesNoFasterThanItsSlopeBound_Eq9) {
   // Not absurdly loose either: the steepest sampled slope is a sizeable share of the bound.
   EXPECT_GT(worst_ratio, 0.3 * bound.slope_bound());
 }
+
+TEST(Terrain, TermSteepnessPeaksOnceThenFalls_Eq9) {
+  // g(q) = 2√q P′(q)/P(q)² per unit of √q. By hand at √q = 1: P = 8/3,
+  // P′ = 5/2, g = 5/(64/9) = 0.703125; at √q = 2: P = 1 + 4 + 8 + 32/3 = 71/3,
+  // P′ = 13, g = 52·9/5041 = 0.0928387…
+  EXPECT_NEAR(pfmc::TerrainBound::steepness_beyond(1.0), 0.703125, 1e-8);
+  EXPECT_NEAR(pfmc::TerrainBound::steepness_beyond(2.0), 468.0 / 5041.0, 1e-9);
+  EXPECT_EQ(pfmc::TerrainBound::steepness_beyond(-3.0), 0.85);
+  EXPECT_EQ(pfmc::TerrainBound::steepness_beyond(0.69), 0.85);
+  // On a fine grid: g never exceeds 0.85, its maximum sits below √q = 0.6905,
+  // and beyond that it only falls, so g at the nearest √q bounds all further ones.
+  auto g = [](double s) {
+    const double q = s * s, p = 1.0 + q + q * q / 2.0 + q * q * q / 6.0;
+    return 2.0 * s * (1.0 + q + q * q / 2.0) / (p * p);
+  };
+  double peak = 0.0, at = 0.0;
+  for (double s = 0.0; s < 0.6905; s += 1e-5) {
+    if (g(s) > peak) peak = g(s), at = s;
+  }
+  EXPECT_NEAR(peak, 0.848911, 1e-6);
+  EXPECT_NEAR(at, 0.69045, 1e-3);
+  double prev = g(0.6905);
+  for (double s = 0.6905; s < 60.0; s += 1e-4) {
+    ASSERT_LE(g(s), prev * (1.0 + 1e-12)) << s;
+    ASSERT_LE(g(s), pfmc::TerrainBound::steepness_beyond(s)) << s;
+    prev = g(s);
+  }
+}
+
+TEST(Terrain, BoundMovesNoFasterThanItsLocalSlopeWithinTheReach_Eq9) {
+  pfmc::TerrainParams t;
+  t.base_m = 10.0;
+  t.peaks = {{0.0, 0.0, 900.0, 180.0, 120.0, 0.0}, {400.0, 100.0, 500.0, 100.0, 100.0, 0.0}};
+  const pfmc::TerrainBound bound(t);
+  auto b = [&](double x, double y) { return 1e5 - bound.margin_m(x, y, 1e5); };
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> pos(-3000.0, 3000.0), unit(-1.0, 1.0);
+  int tight = 0;
+  for (int k = 0; k < 200000; ++k) {
+    const double cx = pos(rng), cy = pos(rng);
+    const double reach = 25.0 * std::pow(4.0, static_cast<int>(rng() % 4));
+    const double slope = bound.slope_within(cx, cy, reach);
+    ASSERT_LE(slope, bound.slope_bound() * (1.0 + 1e-9));
+    // Two points inside the reach (the segment between them is too).
+    double p[2][2];
+    for (auto& q : p) {
+      double dx, dy;
+      do {
+        dx = unit(rng);
+        dy = unit(rng);
+      } while (dx * dx + dy * dy > 1.0);
+      q[0] = cx + reach * dx;
+      q[1] = cy + reach * dy;
+    }
+    const double l1 = std::fabs(p[1][0] - p[0][0]) + std::fabs(p[1][1] - p[0][1]);
+    const double change = std::fabs(b(p[1][0], p[1][1]) - b(p[0][0], p[0][1]));
+    ASSERT_LE(change, slope * l1 + 1e-9) << cx << ", " << cy << " reach " << reach;
+    if (l1 > 1.0 && change > 0.5 * slope * l1) ++tight;
+  }
+  EXPECT_GT(tight, 100);  // the local slope is not vacuous: often within a factor 2
+  // Far from both peaks it is a small fraction of the global constant:
+  // 2.5 km out, √q − 100/120 ≥ 19.9, g ≈ 72/q^3.5 ≈ 6e-8.
+  EXPECT_LT(bound.slope_within(2500.0, 0.0, 100.0), 1e-6 * bound.slope_bound());
+  // With both peaks within the reach it is the global one.
+  EXPECT_NEAR(bound.slope_within(200.0, 50.0, 400.0), bound.slope_bound(), 1e-9 * bound.slope_bound());
+  // On the first peak with a 100 m reach: that peak at full steepness,
+  // 900·0.85/120 = 6.375, and the second from √q ≥ √17 − 100/100 = 3.1231:
+  // q = 9.75379, P = 212.979, P′ = 58.3220, g = 2·3.12311·58.3220/212.979² = 0.00803113, times 500/100.
+  EXPECT_NEAR(bound.slope_within(0.0, 0.0, 100.0), 6.375 + 5.0 * 0.00803113, 1e-6);
+}
