@@ -112,13 +112,11 @@ class Run {
   // compared squared throughout, as square roots were the step's bottleneck.
   std::vector<double> vz, height_agl, height_above_aim, avoid_w, nearest_sq;
   std::vector<Obstacle> obs_buf;
-  std::vector<int> n_obs;
   std::vector<SvvField> field;
   std::vector<Vec2> field_total;  // field[i].total(), the SVV resultant V_i
   std::vector<Vec2> rep;         // Σ_k P_ik (x_i − x_k) at the predicted closest approach
   std::vector<unsigned char> peak_active;
   std::vector<unsigned char> in_collision, in_near;
-  std::vector<Phase> phase;
   std::vector<double> tan_gamma;  // glide-slope command tan γ_cmd
   std::vector<Vec2> v_svv_buf;    // the SVV resultant's direction flown at trim ground speed
   // The actuation and separation stages run in SIMD lanes (core/lanes.hpp).
@@ -206,13 +204,11 @@ Run::Run(const Scenario& sc_, const RunInputs& in_, StepObserver* observer_)
   terrain_skip_reach_m.assign(n, -1.0);
   for (auto* a : {&vz, &height_agl, &height_above_aim, &avoid_w, &nearest_sq, &tan_gamma}) a->resize(n);
   obs_buf.resize(static_cast<std::size_t>(n) * std::max(n_peaks, 1));
-  n_obs.resize(n);
   field.resize(n);
   field_total.resize(n);
   peak_active.resize(std::max(n_peaks, 1));
   in_collision.assign(static_cast<std::size_t>(n) * n, 0);
   in_near.assign(static_cast<std::size_t>(n) * n, 0);
-  phase.resize(n);
   const int n_blocks = (n + lanes::kWidth - 1) / lanes::kWidth;
   act.resize(n_blocks);
   limits.reserve(n);
@@ -406,35 +402,32 @@ Run::Run(const Scenario& sc_, const RunInputs& in_, StepObserver* observer_)
 
 void Run::sense() {
   // ---- sense: winds and the wind estimate --------------------------------
-  for (int i = 0; i < n; ++i) {
-    height_agl[i] = st[i].p_m.z() - h0;
-    height_above_aim[i] = st[i].p_m.z() - aim_z;
-  }
+  for (int i = 0; i < n; ++i) height_agl[i] = st[i].p_m.z() - h0;
   gusts.advance(t, height_agl.data(), gust.data());
+  // The first step's estimate is the truth or, for the others, the mean wind.
+  const WindEstimate estimate =
+      k == 0 && sc.wind_estimate != WindEstimate::truth ? WindEstimate::mean : sc.wind_estimate;
   for (int i = 0; i < n; ++i) {
-    if (!airborne[i]) continue;
-    x[i] = st[i].p_m.head<2>();
-    const Vec2 w_mean = mean_wind.at(height_agl[i]);
-    wind[i] = w_mean + gust[i];
-    if (k == 0) {
-      wind_est[i] = sc.wind_estimate == WindEstimate::truth ? wind[i] : w_mean;
-    } else if (sc.wind_estimate == WindEstimate::truth) {
-      wind_est[i] = wind[i];
-    } else if (sc.wind_estimate == WindEstimate::mean) {
-      wind_est[i] = w_mean;
-    } else {
-      wind_est[i] += est_gain * (wind[i] - wind_est[i]);
+    const Vec3& p = st[i].p_m;
+    height_above_aim[i] = p.z() - aim_z;
+    if (airborne[i]) {
+      x[i] = p.head<2>();
+      const Vec2 w_mean = mean_wind.at(height_agl[i]);
+      wind[i] = w_mean + gust[i];
+      switch (estimate) {
+        case WindEstimate::truth: wind_est[i] = wind[i]; break;
+        case WindEstimate::mean: wind_est[i] = w_mean; break;
+        default: wind_est[i] += est_gain * (wind[i] - wind_est[i]);
+      }
+      v[i] = va[i].head<2>() + wind[i];
+      vz[i] = va[i].z();
     }
-    v[i] = va[i].head<2>() + wind[i];
-    vz[i] = va[i].z();
-  }
-  // The separation kernel's inputs, laid out a stage early: a vector load
-  // spanning scalar stores still in flight waits for them (docs/performance.md).
-  for (int i = 0; i < n; ++i) {
+    // The separation kernel's inputs, laid out a stage early: a vector load
+    // spanning scalar stores still in flight waits for them (docs/performance.md).
     pair_active[i] = airborne[i] ? -1 : 0;
-    pair_p[i] = st[i].p_m.x();
-    pair_p[n + i] = st[i].p_m.y();
-    pair_p[2 * n + i] = st[i].p_m.z();
+    pair_p[i] = p.x();
+    pair_p[n + i] = p.y();
+    pair_p[2 * n + i] = p.z();
     pair_v[i] = v[i].x();
     pair_v[n + i] = v[i].y();
     pair_v[2 * n + i] = vz[i];
@@ -467,31 +460,38 @@ void Run::guide() {
   // Fields of one parafoil for a given traction vector; records the
   // avoidance priority a_i (full when a contour is avoidance_lookahead_s
   // away at airspeed, none at the buffer's outer edge, linear between).
+  // Traction alone (no obstacle in reach); the fields themselves are kept
+  // for the observer only.
+  auto traction_only = [&](int i, const Vec2& v_t) {
+    SvvField f;
+    f.v_t = v_t;
+    field_total[i] = f.total();
+    avoid_w[i] = 0.0;
+    if (observer) field[i] = f;
+  };
   auto guide = [&](int i, const Vec2& v_t) {
     Obstacle* ob = obs_buf.data() + static_cast<std::size_t>(i) * std::max(n_peaks, 1);
-    n_obs[i] = obstacles.find(x[i], st[i].p_m.z(), obstacle_reach_m, ob);
-    if (n_obs[i] == 0) {  // the usual case: traction alone
-      field[i] = SvvField{};
-      field[i].v_t = v_t;
-      field_total[i] = field[i].total();
-      avoid_w[i] = 0.0;
+    const int n_obs = obstacles.find(x[i], st[i].p_m.z(), obstacle_reach_m, ob);
+    if (n_obs == 0) {  // the usual case
+      traction_only(i, v_t);
       return;
     }
     std::fill(peak_active.begin(), peak_active.end(), 0);
-    field[i] = svv_field(sc.svv, v_t, ob, n_obs[i], peak_active.data());
+    field[i] = svv_field(sc.svv, v_t, ob, n_obs, peak_active.data());
     field_total[i] = field[i].total();
     for (int p = 0; p < n_peaks; ++p) r.avoidance_steps_per_peak[p] += peak_active[p];
     double a = 0.0;
     const double full_m = std::max(st[i].airspeed_mps, 1.0) * F.avoidance_lookahead_s;
     const double none_m = std::max(sc.svv.buffer_m, full_m + 1.0);
-    for (int q = 0; q < n_obs[i]; ++q) {
+    for (int q = 0; q < n_obs; ++q) {
       const double gap = ob[q].distance_m - ob[q].radius_m;
       a = std::max(a, std::clamp((none_m - gap) / (none_m - full_m), 0.0, 1.0));
     }
     avoid_w[i] = a;
   };
+  // (A follower flies the leader's phase.)
   auto leader_traction = [&](int i) -> Vec2 {
-    switch (phase[i]) {
+    switch (leader_phase) {
       case Phase::approach:
       case Phase::loiter:
         return sc.svv.omega_mps * loiter_direction(x[i] - land_off[i], plan.loiter_centre_m,
@@ -503,7 +503,6 @@ void Run::guide() {
       default: return traction_mps(sc.svv, x[i], aim[i]);
     }
   };
-  for (int i = 0; i < n; ++i) phase[i] = !airborne[i] ? Phase::landed : leader_up ? leader_phase : Phase::solo;
   if (leader_up) guide(0, leader_traction(0));
 
   // ---- the formation reference v_d from the leader's SVV resultant -------
@@ -572,12 +571,8 @@ void Run::guide() {
       const Vec2 v_t(v_t_x[i], v_t_y[i]);
       if (search >> i & 1u) {
         guide(i, v_t);
-      } else {  // no peak within reach: guide()'s usual case
-        n_obs[i] = 0;
-        field[i] = SvvField{};
-        field[i].v_t = v_t;
-        field_total[i] = field[i].total();
-        avoid_w[i] = 0.0;
+      } else {  // no peak within reach
+        traction_only(i, v_t);
       }
     }
   } else {
@@ -623,16 +618,16 @@ void Run::control() {
   followers_in_lanes = lanes_follow;
   const int scalar_end = lanes_follow ? 1 : n;  // parafoils [0, scalar_end) in scalar code
   // Stage by stage over the parafoils (see actuate below for why).
-  for (int i = leader_up ? 1 : 0; i < n; ++i) {  // v_svv: the followers' (and solo parafoils') reference
-    if (!airborne[i] || i >= scalar_end) continue;
+  for (int i = leader_up ? 1 : 0; i < scalar_end; ++i) {  // v_svv: the followers' (and solo parafoils') reference
+    if (!airborne[i]) continue;
     const Vec2& V_i = field_total[i];
     const double V_i_sq = V_i.squaredNorm();
     const Vec2 dir_i = V_i_sq > 1e-18 ? Vec2(V_i * (1.0 / std::sqrt(V_i_sq)))
                                       : Vec2(std::cos(st[i].heading_rad), std::sin(st[i].heading_rad));
     v_svv_buf[i] = dir_i * ground_speed_along(dir_i, in.vehicles[i].trim_airspeed_mps * cos_plan, wind_est[i]);
   }
-  for (int i = 0; i < n; ++i) {
-    if (!airborne[i] || i >= scalar_end) continue;
+  for (int i = 0; i < scalar_end; ++i) {
+    if (!airborne[i]) continue;
     const Vec2& V_i = field_total[i];
     const double a = avoid_w[i];
     const Vec2& v_svv = v_svv_buf[i];
@@ -657,8 +652,8 @@ void Run::control() {
       u[i] = velocity_term_mps2(F.lambda_s, 0.0, v[i], Vec2::Zero(), v_svv, Vec2::Zero()) + u_obs;
     }
   }
-  for (int i = 0; i < n; ++i) {
-    if (!airborne[i] || i >= scalar_end) continue;
+  for (int i = 0; i < scalar_end; ++i) {
+    if (!airborne[i]) continue;
 
     // Vertical channel: each parafoil's own glide slope to its own aim.
     const double h_i = height_above_aim[i];
@@ -700,7 +695,7 @@ void Run::control() {
       smp.svv = field[i];
       smp.formation_error_m = i > 0 && leader_up ? (x[i] - x[0] - F.offsets_m[i]).norm() : 0.0;
       smp.bank_rad = bank_from_turn_rate_rad(st[i].turn_rate_rad_s, st[i].airspeed_mps);
-      smp.phase = phase[i];
+      smp.phase = leader_up ? leader_phase : Phase::solo;
       observer->on_step(smp);
     }
   }
