@@ -126,9 +126,9 @@ struct ControlParams {
   double leader_u_x_mps2, leader_u_y_mps2, leader_tan_gamma_cmd;
 };
 
-/// The followers' traction for the leader's phase (energy.cpp's
-/// loiter_direction or svv.cpp's traction_mps) and the range test of
-/// ObstacleFinder::find, one follower per lane, for formations of at most
+/// The traction for the leader's phase (energy.cpp's loiter_direction or
+/// svv.cpp's traction_mps) and the range test of ObstacleFinder::find, one
+/// parafoil per lane (the leader in lane 0), for formations of at most
 /// kWidth while the leader flies. A lane the range test cannot clear (a peak
 /// within reach) is returned in the bits for the scalar obstacle search.
 enum class TractionMode : std::int32_t {
@@ -138,7 +138,7 @@ enum class TractionMode : std::int32_t {
 };
 struct GuideIo {
   int n_parafoils = 0;
-  const char* airborne = nullptr;     ///< the airborne followers (i ≥ 1) are the lanes computed
+  const char* airborne = nullptr;     ///< only airborne lanes are sent to the search
   const double* p_m = nullptr;        ///< parafoil i's position (x, y, z) at p_m + i · p_stride
   int p_stride = 3;
   const double* land_off_m = nullptr; ///< landing offsets, (x, y) interleaved

@@ -390,7 +390,7 @@ void events(EventsIo& io) {
   }
 }
 
-// The followers' guidance (the traction of Run::guide's leader_traction,
+// The formation's guidance (the traction of Run::guide's leader_traction,
 // and ObstacleFinder::find's rejections), in the scalar code's operations.
 unsigned guide(const GuideIo& io, const GuideParams& p) {
   const int n = io.n_parafoils;
@@ -404,7 +404,7 @@ unsigned guide(const GuideIo& io, const GuideParams& p) {
   const __m512d one = _mm512_set1_pd(1.0);
   const vd x = strided(0), y = strided(1), z = strided(2);
   unsigned airborne_bits = 0;
-  for (int l = 1; l < n; ++l) airborne_bits |= (io.airborne[l] != 0 ? 1u : 0u) << l;
+  for (int l = 0; l < n; ++l) airborne_bits |= (io.airborne[l] != 0 ? 1u : 0u) << l;
 
   vd tx, ty;
   if (p.mode == TractionMode::loiter) {

@@ -503,40 +503,10 @@ void Run::guide() {
       default: return traction_mps(sc.svv, x[i], aim[i]);
     }
   };
-  if (leader_up) guide(0, leader_traction(0));
-
-  // ---- the formation reference v_d from the leader's SVV resultant -------
-  v_d = Vec2::Zero();
-  v_d_dot = Vec2::Zero();
-  if (leader_up) {
-    // The reference direction turns toward the leader's resultant at a rate
-    // the whole formation can fly, so every follower turns the same way
-    // (a 180° reversal at the final turn point otherwise leaves each
-    // parafoil to pick its own side). An exact reversal turns in the loiter sense.
-    const Vec2& tot = field_total[0];
-    const double tot_norm = tot.norm();
-    if (!have_v_d_prev) {
-      v_d_dir = tot_norm > 1e-9 ? Vec2(tot / tot_norm) : Vec2(std::cos(st[0].heading_rad), std::sin(st[0].heading_rad));
-    } else if (tot_norm > 1e-9) {
-      const Vec2 want = tot / tot_norm;
-      if (v_d_dir.dot(want) >= cos_ref_step) {
-        v_d_dir = want;  // within one step's turn
-      } else {
-        const double cross = v_d_dir.x() * want.y() - v_d_dir.y() * want.x();
-        const bool left = std::abs(cross) < 1e-9 ? sc.energy.loiter_counterclockwise : cross > 0.0;
-        const double s = left ? sin_ref_step : -sin_ref_step;
-        v_d_dir = Vec2(cos_ref_step * v_d_dir.x() - s * v_d_dir.y(), s * v_d_dir.x() + cos_ref_step * v_d_dir.y()).normalized();
-      }
-    }
-    v_d = v_d_dir * ground_speed_along(v_d_dir, in.vehicles[0].trim_airspeed_mps * cos_plan, wind_est[0]);
-    if (have_v_d_prev) v_d_dot = saturate((v_d - v_d_prev) / dt, F.max_ref_accel_mps2);
-    v_d_prev = v_d;
-    have_v_d_prev = true;
-  }
-
   // Followers pull along the formation's reference direction (in the final
   // leg that is the direction to their own aim point, the pattern being
-  // translated); once the leader is down each homes on its own aim.
+  // translated); once the leader is down each homes on its own aim. The
+  // guide kernel does the leader's traction and range test with theirs.
   if (guide_in_lanes && leader_up) {
     lanes::GuideParams gp{};
     gp.omega_mps = sc.svv.omega_mps;
@@ -566,7 +536,7 @@ void Run::guide() {
       default: gp.mode = lanes::TractionMode::to_aim;
     }
     const unsigned search = kernels.guide(guide_io, gp);
-    for (int i = 1; i < n; ++i) {
+    for (int i = 0; i < n; ++i) {  // the leader is lane 0
       if (!airborne[i]) continue;
       const Vec2 v_t(v_t_x[i], v_t_y[i]);
       if (search >> i & 1u) {
@@ -576,10 +546,40 @@ void Run::guide() {
       }
     }
   } else {
+    if (leader_up) guide(0, leader_traction(0));
     for (int i = 1; i < n; ++i) {
       if (!airborne[i]) continue;
       guide(i, leader_up ? leader_traction(i) : traction_mps(sc.svv, x[i], aim[i]));
     }
+  }
+
+  // ---- the formation reference v_d from the leader's SVV resultant -------
+  v_d = Vec2::Zero();
+  v_d_dot = Vec2::Zero();
+  if (leader_up) {
+    // The reference direction turns toward the leader's resultant at a rate
+    // the whole formation can fly, so every follower turns the same way
+    // (a 180° reversal at the final turn point otherwise leaves each
+    // parafoil to pick its own side). An exact reversal turns in the loiter sense.
+    const Vec2& tot = field_total[0];
+    const double tot_norm = tot.norm();
+    if (!have_v_d_prev) {
+      v_d_dir = tot_norm > 1e-9 ? Vec2(tot / tot_norm) : Vec2(std::cos(st[0].heading_rad), std::sin(st[0].heading_rad));
+    } else if (tot_norm > 1e-9) {
+      const Vec2 want = tot / tot_norm;
+      if (v_d_dir.dot(want) >= cos_ref_step) {
+        v_d_dir = want;  // within one step's turn
+      } else {
+        const double cross = v_d_dir.x() * want.y() - v_d_dir.y() * want.x();
+        const bool left = std::abs(cross) < 1e-9 ? sc.energy.loiter_counterclockwise : cross > 0.0;
+        const double s = left ? sin_ref_step : -sin_ref_step;
+        v_d_dir = Vec2(cos_ref_step * v_d_dir.x() - s * v_d_dir.y(), s * v_d_dir.x() + cos_ref_step * v_d_dir.y()).normalized();
+      }
+    }
+    v_d = v_d_dir * ground_speed_along(v_d_dir, in.vehicles[0].trim_airspeed_mps * cos_plan, wind_est[0]);
+    if (have_v_d_prev) v_d_dot = saturate((v_d - v_d_prev) / dt, F.max_ref_accel_mps2);
+    v_d_prev = v_d;
+    have_v_d_prev = true;
   }
 }
 

@@ -557,7 +557,7 @@ TEST(Lanes, GuideMatchesTheTractionAndTheObstacleSearch_Eq10_Sec4) {
       io.v_t_x_mps = tx;
       io.v_t_y_mps = ty;
       const unsigned search = k->guide(io, gp);
-      for (int i = 1; i < n; ++i) {
+      for (int i = 0; i < n; ++i) {  // the leader is lane 0
         const pfmc::Vec2 x(p[i * stride], p[i * stride + 1]), o(off[2 * i], off[2 * i + 1]);
         pfmc::Vec2 want;
         if (mode == pfmc::lanes::TractionMode::loiter) {
@@ -574,16 +574,15 @@ TEST(Lanes, GuideMatchesTheTractionAndTheObstacleSearch_Eq10_Sec4) {
         const int found = finder.find(x, p[i * stride + 2], reach, obs);
         const bool sent = (search >> i & 1u) != 0;
         if (!up[i]) {
-          EXPECT_FALSE(sent) << "a landed follower is never searched";
+          EXPECT_FALSE(sent) << "a landed parafoil is never searched";
         } else if (!sent) {
           ASSERT_EQ(found, 0) << pfmc::lanes::isa_name(k->isa) << " trial " << trial << " lane " << i;
         }
         searched += sent;
       }
-      EXPECT_EQ(search & 1u, 0u) << "the leader is not a lane";
     }
   }
-  std::printf("guide kernel tested on %d instruction set(s); %d follower lanes sent to the search\n", tested, searched);
+  std::printf("guide kernel tested on %d instruction set(s); %d lanes sent to the search\n", tested, searched);
   if (tested > 0) {
     EXPECT_GT(searched, 100) << "the positions should bring followers within reach of a peak";
   }
