@@ -2,8 +2,9 @@
 // Stages of the step loop in SIMD lanes: actuation eight parafoils at a time
 // (one per lane; a run with more than eight uses several blocks) and
 // separation one pair per lane, on every vector set; and, on AVX-512 for
-// formations of up to eight, the followers' guidance, their control fused
-// with the actuation, and the separation events (the Kernels entries that
+// formations of up to eight, the guidance (the leader's and followers'
+// traction and obstacle range test), the followers' control fused with the
+// actuation, and the separation events (the Kernels entries that
 // are nullptr elsewhere, where simulate() runs its scalar code).
 //
 // The kernels are built for AVX-512 and for AVX2 (core/lanes_kernels.cpp),
