@@ -3,7 +3,7 @@
 // (one per lane; a run with more than eight uses several blocks) and
 // separation one pair per lane, on every vector set; and, on AVX-512 for
 // formations of up to eight, the guidance (the leader's and followers'
-// traction and obstacle range test), the followers' control fused with the
+// traction and obstacle range test), the formation's control fused with the
 // actuation, and the separation events (the Kernels entries that
 // are nullptr elsewhere, where simulate() runs its scalar code).
 //
@@ -82,18 +82,19 @@ struct PairParams {
   double lookahead_sq_s2;
 };
 
-/// Formation control of the followers (Eq. 18–21 with the limits and
-/// priorities of docs/model.md; v_svv; the glide-slope command that lands a
-/// follower when the leader lands), one parafoil per lane, for formations of
-/// at most kWidth while the leader flies; the actuation stage follows in the
-/// same call (Kernels::control_actuate). simulate() keeps the scalar code
-/// for the leader, for a formation without its leader, and as the reference
-/// these kernels must match bit for bit; the generic set has no control kernel.
+/// Formation control (the followers' Eq. 18–21 with the limits and
+/// priorities of docs/model.md, v_svv and the glide-slope command that lands
+/// a follower when the leader lands; the leader's velocity term toward v_d
+/// and its own glide slope), one parafoil per lane, the leader in lane 0, for
+/// formations of at most kWidth while the leader flies; the actuation stage
+/// follows in the same call (Kernels::control_actuate). simulate() keeps the
+/// scalar code for a formation without its leader, for the other sets, and
+/// as the reference these kernels must match bit for bit.
 inline constexpr int kMaxInSlots = kWidth - 1;
 struct ControlIo {
   int n_parafoils = 0;  ///< at most kWidth
   int n_in_slots = 0;   ///< the largest in-degree of the communication graph
-  const char* airborne = nullptr;  ///< per parafoil; the airborne followers (i ≥ 1) are the lanes computed,
+  const char* airborne = nullptr;  ///< per parafoil; the airborne ones are the lanes computed,
                                    ///< and landed neighbours are left out of the consensus
   // (x, y) interleaved per parafoil, as simulate() keeps its 2-D vectors.
   const double* x_m = nullptr;
@@ -123,8 +124,10 @@ struct ControlParams {
   double v_d_x_mps, v_d_y_mps, v_d_dot_x_mps2, v_d_dot_y_mps2;
   double lead_distance_m;         ///< the leader's distance to go s_lead
   double inv_lead_ground_speed;   ///< 1 / max(|v_lead|, 0.5) [s/m]
-  // The leader's commands, from the scalar code, for lane 0.
-  double leader_u_x_mps2, leader_u_y_mps2, leader_tan_gamma_cmd;
+  // The leader is lane 0: velocity_term_mps2 toward v_d plus the obstacle
+  // term, and its glide slope over lead_distance_m, or this fixed slope.
+  bool leader_slope_fixed;
+  double leader_tan_gamma_cmd;
 };
 
 /// The traction for the leader's phase (energy.cpp's loiter_direction or
@@ -201,9 +204,9 @@ struct Kernels {
   void (*actuate)(ActuateBlock& b, double dt_s);
   void (*pairs)(const PairIo& io, const PairParams& p);
   void (*events)(EventsIo& io);  ///< nullptr: the scalar loop in simulate()
-  /// Returns the follower lanes that need the scalar obstacle search; nullptr: scalar guidance.
+  /// Returns the lanes that need the scalar obstacle search; nullptr: scalar guidance.
   unsigned (*guide)(const GuideIo& io, const GuideParams& p);
-  /// The followers' commands (ControlIo) and then actuate on the formation's
+  /// The formation's commands (ControlIo) and then actuate on its
   /// one block with them, the commands passed in registers; nullptr: the
   /// scalar control code in simulate() and actuate.
   void (*control_actuate)(const ControlIo& io, const ControlParams& p, ActuateBlock& b, double dt_s);

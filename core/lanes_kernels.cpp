@@ -450,11 +450,12 @@ unsigned guide(const GuideIo& io, const GuideParams& p) {
   return simd::mask_bits(near) & airborne_bits;
 }
 
-// The followers' part of simulate()'s control stage, lane by lane in its
+// simulate()'s control stage while the leader flies, lane by lane in its
 // order of operations: v_svv (ground_speed_along), the consensus sums
-// (consensus_error_m, consensus_velocity_mps), follower_command and
-// glide_slope_command_tan (core/formation.cpp, core/energy.cpp). Eigen's 2-D
-// expressions are evaluated component by component in the same tree order.
+// (consensus_error_m, consensus_velocity_mps), follower_command, the leader's
+// velocity_term_mps2 and glide_slope_command_tan (core/formation.cpp,
+// core/energy.cpp). Eigen's 2-D expressions are evaluated component by
+// component in the same tree order.
 //
 // Every input array was written by an earlier stage, not just before the
 // call: a wide load spanning several narrow stores still in flight would wait
@@ -549,25 +550,30 @@ void control_actuate(const ControlIo& io, const ControlParams& p, ActuateBlock& 
   const vd kv = a * p.k_v_s;
   const vd obsx = kv * Vx + p.rho0 * rx, obsy = kv * Vy + p.rho0 * ry;  // obstacle_term_mps2
   const vd ux = (keep * fx + velx) + obsx, uy = (keep * fy + vely) + obsy;
+  // The leader: velocity_term_mps2(λ, 0, v, 0, v_d, v̇_d) + obstacle term, as
+  // Eigen evaluates it (the η·0 product is a +0 subtracted).
+  const vd lead_ux = ((p.v_d_dot_x_mps2 - p.lambda_s * (vx - p.v_d_x_mps)) - 0.0 * 0.0) + obsx;
+  const vd lead_uy = ((p.v_d_dot_y_mps2 - p.lambda_s * (vy - p.v_d_y_mps)) - 0.0 * 0.0) + obsy;
 
   // glide_slope_command_tan: land when the leader lands.
   const vd gs = simd::sqrt(vx * vx + vy * vy);
-  const vd dist = simd::max((p.lead_distance_m * gs) * p.inv_lead_ground_speed, splat(1.0));
+  const vl leader = __builtin_bit_cast(vl, _mm512_movm_epi64(1));
+  // The leader's own distance to go; the followers' at their own ground speed.
+  const vd dist = select(leader, simd::max(splat(p.lead_distance_m), splat(1.0)),
+                         simd::max((p.lead_distance_m * gs) * p.inv_lead_ground_speed, splat(1.0)));
   const vd h = lanes_of(io.height_m), vh = lanes_of(io.va_h_mps);
   const vd tg = -(simd::max(h, vd{}) * simd::max(gs, splat(0.1))) / (dist * simd::max(vh, splat(0.1)));
 
-  // The leader's lane holds the scalar code's command; the commands go to
-  // the actuation stage in registers (actuate, then air velocity).
-  const vl leader = __builtin_bit_cast(vl, _mm512_movm_epi64(1));
+  // The commands go to the actuation stage in registers (actuate, then air velocity).
   ActuateInputs ain;
   ain.active = __builtin_bit_cast(vl, _mm512_movm_epi64(static_cast<__mmask8>(airborne_bits)));
   ain.v_x = vx;
   ain.v_y = vy;
-  ain.u_x = select(leader, splat(p.leader_u_x_mps2), ux);
-  ain.u_y = select(leader, splat(p.leader_u_y_mps2), uy);
+  ain.u_x = select(leader, lead_ux, ux);
+  ain.u_y = select(leader, lead_uy, uy);
   ain.w_x = wx;
   ain.w_y = wy;
-  ain.tan_gamma_cmd = select(leader, splat(p.leader_tan_gamma_cmd), tg);
+  ain.tan_gamma_cmd = p.leader_slope_fixed ? select(leader, splat(p.leader_tan_gamma_cmd), tg) : tg;
   actuate_lanes(b, 0, ain, dt_s);
 }
 #endif

@@ -139,7 +139,7 @@ class Run {
   std::vector<double> peak_consts;  // seven per-peak arrays of n_peaks, for guide_io
   alignas(64) double v_t_x[lanes::kWidth]{}, v_t_y[lanes::kWidth]{};
   bool control_in_lanes = false;
-  bool followers_in_lanes = false;  // this step: control_actuate does the followers and the actuation
+  bool followers_in_lanes = false;  // this step: control_actuate does the formation's control and the actuation
   std::vector<std::int32_t> in_from;
   std::vector<double> in_weight, in_offset_x, in_offset_y, trim_h;
   lanes::ControlIo control_io;
@@ -612,11 +612,11 @@ void Run::control() {
       default: return (x[0] - aim[0]).norm();
     }
   }();
-  // The followers in lanes while the leader flies; the scalar code below does
-  // the rest (and is the lanes' reference).
+  // The whole formation in lanes while the leader flies; the scalar code
+  // below does the rest (and is the lanes' reference).
   const bool lanes_follow = control_in_lanes && leader_up;
   followers_in_lanes = lanes_follow;
-  const int scalar_end = lanes_follow ? 1 : n;  // parafoils [0, scalar_end) in scalar code
+  const int scalar_end = lanes_follow ? 0 : n;  // parafoils [0, scalar_end) in scalar code
   // Stage by stage over the parafoils (see actuate below for why).
   for (int i = leader_up ? 1 : 0; i < scalar_end; ++i) {  // v_svv: the followers' (and solo parafoils') reference
     if (!airborne[i]) continue;
@@ -679,9 +679,8 @@ void Run::control() {
     control_params.v_d_dot_y_mps2 = v_d_dot.y();
     control_params.lead_distance_m = s_lead_ground;
     control_params.inv_lead_ground_speed = inv_gs_lead;
-    control_params.leader_u_x_mps2 = u[0].x();
-    control_params.leader_u_y_mps2 = u[0].y();
-    control_params.leader_tan_gamma_cmd = tan_gamma[0];
+    control_params.leader_slope_fixed = leader_phase == Phase::approach || leader_phase == Phase::loiter;
+    control_params.leader_tan_gamma_cmd = tan_plan;
   }
   if (observer) {
     for (int i = 0; i < n; ++i) {
@@ -704,7 +703,7 @@ void Run::control() {
 void Run::actuate() {
   // ---- actuate: command pipeline, rate limits, air velocity (SIMD lanes) --
   if (followers_in_lanes) {
-    kernels.control_actuate(control_io, control_params, act[0], dt);  // the followers' control, then this stage
+    kernels.control_actuate(control_io, control_params, act[0], dt);  // the control, then this stage
   } else if (actuate_in_place) {
     kernels.actuate_from(act[0], act_src, dt);
   } else {
