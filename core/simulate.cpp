@@ -591,6 +591,7 @@ void Run::separation() {
   // when the parafoils are stacked), Eq. 22–23.
   // (Its inputs were laid out by sense(): see there.)
   kernels.pairs(pair_io, pair_params);
+  if (control_in_lanes && leader_up) return;  // the control kernel reads pair_out itself
   for (int i = 0; i < n; ++i) {
     rep[i] = Vec2(pair_out[i], pair_out[n + i]);
     nearest_sq[i] = pair_out[2 * n + i];
