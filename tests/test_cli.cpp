@@ -195,7 +195,8 @@ TEST(CliUsage, UnknownCommandOrMissingArgumentExitsTwo) {
 }
 
 // Formations of other sizes than the paper's six take the lane kernels'
-// other paths: the smallest formation (2), fewer lanes than a register (3),
+// other paths: a leader alone (1, lane 0 of every kernel and no pairs), the
+// smallest formation (2), fewer lanes than a register (3),
 // more parafoils than the AVX-512 pair kernel keeps in registers (7), the
 // largest formation the guidance, control, actuation and event kernels take
 // (8), more than one block of eight (10, the scalar code throughout). Every
@@ -203,7 +204,7 @@ TEST(CliUsage, UnknownCommandOrMissingArgumentExitsTwo) {
 TEST(CliSimulate, EveryFormationSizeWritesTheSameBytesOnEveryInstructionSet) {
   const fs::path d = scratch();
   const json paper = json::parse(slurp(kPaper));
-  for (const int n : {2, 3, 7, 8, 10}) {
+  for (const int n : {1, 2, 3, 7, 8, 10}) {
     json sc = paper;
     json& pf = sc["parafoils"];
     json& off = sc["formation"]["offsets_m"];
