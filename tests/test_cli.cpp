@@ -251,6 +251,46 @@ TEST(CliSimulate, EveryFormationSizeWritesTheSameBytesOnEveryInstructionSet) {
   }
 }
 
+// The scenario options the paper scenario does not use take other branches
+// of the step loop and its kernels (the leader's homing traction and glide
+// slope, the wind estimate's filter and mean, log shear, independent Dryden
+// gusts, APF guidance). Every instruction set must write the same bytes.
+TEST(CliSimulate, ScenarioOptionsWriteTheSameBytesOnEveryInstructionSet) {
+  const fs::path d = scratch();
+  const json paper = json::parse(slurp(kPaper));
+  const json mean_wind = {{"speed_mps", 4.0}, {"toward_deg", 200.0}, {"shear", "log"}};
+  const std::vector<std::pair<std::string, json>> variants = {
+      {"homing", {{"/energy/mode", "homing"}}},
+      {"lowpass", {{"/wind/estimate", "lowpass"}, {"/wind/mean", mean_wind}}},
+      {"mean", {{"/wind/estimate", "mean"}, {"/wind/mean", mean_wind}}},
+      {"dryden", {{"/wind/gusts/model", "dryden"}, {"/wind/gusts/field", "independent"}}},
+      {"apf", {{"/svv/mode", "apf"}, {"/energy/mode", "homing"}}},
+  };
+  for (const auto& [name, changes] : variants) {
+    json sc = paper;
+    for (const auto& [pointer, value] : changes.items()) sc[json::json_pointer(pointer)] = value;
+    const fs::path cfg = d / (name + ".json");
+    std::ofstream(cfg) << sc.dump(2);
+    std::string summary, trajectory;
+    for (const char* isa : {"generic", "avx2", "avx512"}) {
+      const fs::path out = d / (name + isa);
+      ::setenv("PFMC_SIMD", isa, 1);
+      const Result r = run("simulate " + cfg.string() + " --gusts strong --seed 3 --out " + out.string(), d);
+      ::unsetenv("PFMC_SIMD");
+      ASSERT_EQ(r.code, 0) << name << ", " << isa << ": " << r.err;
+      if (summary.empty()) {
+        summary = slurp(out / "summary.json");
+        trajectory = slurp(out / "trajectory.csv");
+        const json s = json::parse(summary);
+        EXPECT_NE(s["status"], "numerical_failure") << name;
+        EXPECT_GT(s["steps"].get<int>(), 1000) << name;
+      }
+      EXPECT_EQ(slurp(out / "summary.json"), summary) << name << ", " << isa;
+      EXPECT_EQ(slurp(out / "trajectory.csv"), trajectory) << name << ", " << isa;
+    }
+  }
+}
+
 // With a traction of 1e-12 m/s no follower has an SVV resultant above the
 // 1e-9 m/s the control stage needs for a direction, so every step takes the
 // fallback to the parafoil's heading (in the AVX-512 control kernel, lane by
