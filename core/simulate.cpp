@@ -49,14 +49,6 @@ double ground_speed_along(const Vec2& d, double va_mps, const Vec2& w_mps) {
   return std::max(0.5, along + std::sqrt(std::max(0.0, va_mps * va_mps - cross * cross)));
 }
 
-bool finite(const VehicleState& s) {
-  // One test for six numbers: a NaN or infinity anywhere makes the sum's
-  // difference with itself NaN. (A finite sum that overflows counts as a
-  // failure too, which a state of ~1e308 is.)
-  const double sum = s.p_m.x() + s.p_m.y() + s.p_m.z() + s.heading_rad + s.gamma_rad + s.airspeed_mps;
-  return sum - sum == 0.0;
-}
-
 /// One run's whole state, stepped stage by stage (sense → guide → separation
 /// → control → actuate → integrate and events). Everything the loop touches
 /// is allocated by the constructor.
@@ -81,6 +73,23 @@ class Run {
   void integrate();  ///< also ends the step
   void scalar_events();
   void hold_terrain_off(int i, double x_m, double y_m, double margin_m);
+  // The vehicle state the actuation writes: in the block itself when it
+  // reads its inputs in place (one block), else in st and va.
+  double heading_of(int i) const { return state_in_block ? act[0].heading_rad[i] : st[i].heading_rad; }
+  double gamma_of(int i) const { return state_in_block ? act[0].gamma_rad[i] : st[i].gamma_rad; }
+  double airspeed_of(int i) const { return state_in_block ? act[0].airspeed_mps[i] : st[i].airspeed_mps; }
+  Vec3 va_of(int i) const {
+    return state_in_block ? Vec3(act[0].va_x_mps[i], act[0].va_y_mps[i], act[0].va_z_mps[i]) : va[i];
+  }
+  double va_h_of(int i) const { return state_in_block ? act[0].va_h_mps[i] : va_h[i]; }
+  bool finite_state(int i) const {
+    // One test for six numbers: a NaN or infinity anywhere makes the sum's
+    // difference with itself NaN. (A finite sum that overflows counts as a
+    // failure too, which a state of ~1e308 is.)
+    const Vec3& p = st[i].p_m;
+    const double sum = p.x() + p.y() + p.z() + heading_of(i) + gamma_of(i) + airspeed_of(i);
+    return sum - sum == 0.0;
+  }
   RunResult finish();
 
  private:
@@ -123,6 +132,7 @@ class Run {
   const lanes::Kernels& kernels;
   std::vector<lanes::ActuateBlock> act;
   bool actuate_in_place = false;  // one block, its inputs read from the arrays below (lanes::ActuateSources)
+  bool state_in_block = false;    // the same: heading, γ, V and the air velocity are read from the block
   lanes::ActuateSources act_src;
   std::vector<VehicleLimits> limits;
   std::vector<std::int64_t> pair_active, pair_masks;
@@ -257,6 +267,15 @@ Run::Run(const Scenario& sc_, const RunInputs& in_, StepObserver* observer_)
     b.airspeed_mps[i % lanes::kWidth] = st[i].airspeed_mps;
   }
   actuate_in_place = kernels.actuate_from != nullptr && n <= lanes::kWidth;
+  state_in_block = actuate_in_place;
+  for (int i = 0; i < n; ++i) {  // the release air velocity, for the first step
+    lanes::ActuateBlock& b = act[i / lanes::kWidth];
+    const int l = i % lanes::kWidth;
+    b.va_x_mps[l] = va[i].x();
+    b.va_y_mps[l] = va[i].y();
+    b.va_z_mps[l] = va[i].z();
+    b.va_h_mps[l] = va_h[i];
+  }
   act_src.n_parafoils = n;
   act_src.airborne = airborne.data();
   act_src.v_mps = v.data()->data();
@@ -377,9 +396,9 @@ Run::Run(const Scenario& sc_, const RunInputs& in_, StepObserver* observer_)
     io.avoid_w = avoid_w.data();
     io.trim_h_mps = trim_h.data();
     io.height_m = height_above_aim.data();
-    io.va_h_mps = va_h.data();
-    io.heading_rad = &st[0].heading_rad;
-    io.heading_stride = static_cast<int>(sizeof(VehicleState) / sizeof(double));
+    io.va_h_mps = state_in_block ? act[0].va_h_mps : va_h.data();
+    io.heading_rad = state_in_block ? act[0].heading_rad : &st[0].heading_rad;
+    io.heading_stride = state_in_block ? 1 : static_cast<int>(sizeof(VehicleState) / sizeof(double));
     io.in_from = in_from.data();
     io.in_weight = in_weight.data();
     io.in_offset_x_m = in_offset_x.data();
@@ -419,8 +438,9 @@ void Run::sense() {
         case WindEstimate::mean: wind_est[i] = w_mean; break;
         default: wind_est[i] += est_gain * (wind[i] - wind_est[i]);
       }
-      v[i] = va[i].head<2>() + wind[i];
-      vz[i] = va[i].z();
+      const Vec3 va_i = va_of(i);
+      v[i] = va_i.head<2>() + wind[i];
+      vz[i] = va_i.z();
     }
     // The separation kernel's inputs, laid out a stage early: a vector load
     // spanning scalar stores still in flight waits for them (docs/performance.md).
@@ -481,7 +501,7 @@ void Run::guide() {
     field_total[i] = field[i].total();
     for (int p = 0; p < n_peaks; ++p) r.avoidance_steps_per_peak[p] += peak_active[p];
     double a = 0.0;
-    const double full_m = std::max(st[i].airspeed_mps, 1.0) * F.avoidance_lookahead_s;
+    const double full_m = std::max(airspeed_of(i), 1.0) * F.avoidance_lookahead_s;
     const double none_m = std::max(sc.svv.buffer_m, full_m + 1.0);
     for (int q = 0; q < n_obs; ++q) {
       const double gap = ob[q].distance_m - ob[q].radius_m;
@@ -564,7 +584,7 @@ void Run::guide() {
     const Vec2& tot = field_total[0];
     const double tot_norm = tot.norm();
     if (!have_v_d_prev) {
-      v_d_dir = tot_norm > 1e-9 ? Vec2(tot / tot_norm) : Vec2(std::cos(st[0].heading_rad), std::sin(st[0].heading_rad));
+      v_d_dir = tot_norm > 1e-9 ? Vec2(tot / tot_norm) : Vec2(std::cos(heading_of(0)), std::sin(heading_of(0)));
     } else if (tot_norm > 1e-9) {
       const Vec2 want = tot / tot_norm;
       if (v_d_dir.dot(want) >= cos_ref_step) {
@@ -603,7 +623,7 @@ void Run::control() {
   const double gs_lead = v[0].norm();
   const double inv_gs_lead = 1.0 / std::max(gs_lead, 0.5);
   const double s_lead_ground = [&] {
-    const double gs = gs_lead, vh = va_h[0];
+    const double gs = gs_lead, vh = va_h_of(0);
     switch (leader_phase) {
       case Phase::approach:
       case Phase::loiter: return std::max(h_lead, 0.0) * sc.energy.planning_glide_ratio * gs / std::max(vh, 0.1);
@@ -624,7 +644,7 @@ void Run::control() {
     const Vec2& V_i = field_total[i];
     const double V_i_sq = V_i.squaredNorm();
     const Vec2 dir_i = V_i_sq > 1e-18 ? Vec2(V_i * (1.0 / std::sqrt(V_i_sq)))
-                                      : Vec2(std::cos(st[i].heading_rad), std::sin(st[i].heading_rad));
+                                      : Vec2(std::cos(heading_of(i)), std::sin(heading_of(i)));
     v_svv_buf[i] = dir_i * ground_speed_along(dir_i, in.vehicles[i].trim_airspeed_mps * cos_plan, wind_est[i]);
   }
   for (int i = 0; i < scalar_end; ++i) {
@@ -658,7 +678,7 @@ void Run::control() {
 
     // Vertical channel: each parafoil's own glide slope to its own aim.
     const double h_i = height_above_aim[i];
-    const double gs = i == 0 ? gs_lead : v[i].norm(), vh = va_h[i];
+    const double gs = i == 0 ? gs_lead : v[i].norm(), vh = va_h_of(i);
     double tan_gamma_cmd;
     if (i == 0 && (leader_phase == Phase::approach || leader_phase == Phase::loiter)) {
       tan_gamma_cmd = tan_plan;
@@ -711,6 +731,7 @@ void Run::actuate() {
     copy_actuation_inputs();
     for (lanes::ActuateBlock& b : act) kernels.actuate(b, dt);
   }
+  if (state_in_block && !observer) return;  // st and va are for the observer then
   for (int i = 0; i < n; ++i) {
     if (!airborne[i]) continue;
     const lanes::ActuateBlock& b = act[i / lanes::kWidth];
@@ -766,8 +787,8 @@ void Run::integrate() {
   for (int i = 0; i < n; ++i) {
     if (!airborne[i]) continue;
     const Vec3 p_old = st[i].p_m;
-    st[i].p_m += (va[i] + Vec3(wind[i].x(), wind[i].y(), 0.0)) * dt;  // Eq. 1
-    if (!finite(st[i])) {
+    st[i].p_m += (va_of(i) + Vec3(wind[i].x(), wind[i].y(), 0.0)) * dt;  // Eq. 1
+    if (!finite_state(i)) {
       r.parafoil_status[i] = RunStatus::numerical_failure;
       failed = true;
       continue;
