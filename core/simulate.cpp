@@ -139,17 +139,17 @@ class Run {
   std::vector<double> pair_p, pair_v, pair_out, pair_scratch;
   lanes::PairIo pair_io;
   lanes::PairParams pair_params{};
-  // The followers' control runs in lanes while the leader flies, when the
-  // set has a control kernel and the formation fits one block.
+  // Guidance, control and events run in lanes when the set has their
+  // kernels and the formation fits one block (control only while the leader flies).
   bool events_in_lanes = false;  // the separation events with pairs as lanes (lanes::EventsIo)
   lanes::EventsIo events_io;
   std::vector<std::array<int, 2>> pair_of;  // pair number → (i, j), i < j
-  bool guide_in_lanes = false;  // the followers' traction and obstacle range test (lanes::GuideIo)
+  bool guide_in_lanes = false;  // the traction and obstacle range test, leader included (lanes::GuideIo)
   lanes::GuideIo guide_io;
   std::vector<double> peak_consts;  // seven per-peak arrays of n_peaks, for guide_io
   alignas(64) double v_t_x[lanes::kWidth]{}, v_t_y[lanes::kWidth]{};
   bool control_in_lanes = false;
-  bool followers_in_lanes = false;  // this step: control_actuate does the formation's control and the actuation
+  bool formation_in_lanes = false;  // this step: control_actuate does the formation's control and the actuation
   std::vector<std::int32_t> in_from;
   std::vector<double> in_weight, in_offset_x, in_offset_y, trim_h;
   lanes::ControlIo control_io;
@@ -635,9 +635,9 @@ void Run::control() {
   }();
   // The whole formation in lanes while the leader flies; the scalar code
   // below does the rest (and is the lanes' reference).
-  const bool lanes_follow = control_in_lanes && leader_up;
-  followers_in_lanes = lanes_follow;
-  const int scalar_end = lanes_follow ? 0 : n;  // parafoils [0, scalar_end) in scalar code
+  const bool in_lanes = control_in_lanes && leader_up;
+  formation_in_lanes = in_lanes;
+  const int scalar_end = in_lanes ? 0 : n;  // parafoils [0, scalar_end) in scalar code
   // Stage by stage over the parafoils (see actuate below for why).
   for (int i = leader_up ? 1 : 0; i < scalar_end; ++i) {  // v_svv: the followers' (and solo parafoils') reference
     if (!airborne[i]) continue;
@@ -693,7 +693,7 @@ void Run::control() {
 
     tan_gamma[i] = tan_gamma_cmd;
   }
-  if (lanes_follow) {
+  if (in_lanes) {
     control_params.v_d_x_mps = v_d.x();
     control_params.v_d_y_mps = v_d.y();
     control_params.v_d_dot_x_mps2 = v_d_dot.x();
@@ -723,7 +723,7 @@ void Run::control() {
 
 void Run::actuate() {
   // ---- actuate: command pipeline, rate limits, air velocity (SIMD lanes) --
-  if (followers_in_lanes) {
+  if (formation_in_lanes) {
     kernels.control_actuate(control_io, control_params, act[0], dt);  // the control, then this stage
   } else if (actuate_in_place) {
     kernels.actuate_from(act[0], act_src, dt);
