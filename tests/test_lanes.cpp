@@ -587,3 +587,208 @@ TEST(Lanes, GuideMatchesTheTractionAndTheObstacleSearch_Eq10_Sec4) {
     EXPECT_GT(searched, 100) << "the positions should bring followers within reach of a peak";
   }
 }
+
+namespace {
+
+/// simulate()'s ground_speed_along (core/simulate.cpp), for the reference below.
+double ground_speed_along(const pfmc::Vec2& d, double va_mps, const pfmc::Vec2& w_mps) {
+  const double along = w_mps.dot(d);
+  const double cross = w_mps.x() * d.y() - w_mps.y() * d.x();
+  return std::max(0.5, along + std::sqrt(std::max(0.0, va_mps * va_mps - cross * cross)));
+}
+
+}  // namespace
+
+// The control kernel against simulate()'s scalar control stage and then the
+// scalar actuation: the leader (lane 0) toward v_d, the followers by Eq. 18
+// with the limits and priorities, random graphs, landed neighbours, vanishing
+// resultants, avoidance and separation priorities on and off.
+TEST(Lanes, ControlMatchesTheScalarCommandsAndActuation_Eq18_Eq21_Eq22) {
+  int tested = 0;
+  for (const Kernels* k : available()) {
+    if (!k->control_actuate) continue;
+    SCOPED_TRACE(pfmc::lanes::isa_name(k->isa));
+    ++tested;
+    std::mt19937_64 rng(17);
+    std::uniform_real_distribution<double> u01(0.0, 1.0);
+    auto in = [&](double lo, double hi) { return lo + (hi - lo) * u01(rng); };
+    const double dt = 0.1;
+    int checked = 0, avoiding = 0, crowded = 0, still = 0;
+    for (int trial = 0; trial < 4000; ++trial) {
+      const int n = 1 + static_cast<int>(rng() % kWidth);
+      pfmc::FormationParams F;
+      F.k_position_s2 = in(0.01, 0.2);
+      F.max_formation_accel_mps2 = in(0.5, 4.0);
+      F.lambda_s = in(0.2, 1.0);
+      F.eta_s = in(0.1, 0.6);
+      F.k_v_s = in(0.2, 1.0);
+      F.rho0 = in(0.01, 0.05);
+      for (int i = 0; i < n; ++i) F.offsets_m.emplace_back(i == 0 ? 0.0 : in(-150, 150), i == 0 ? 0.0 : in(-150, 150));
+      std::size_t max_in = 0;
+      for (int i = 0; i < n; ++i) {
+        if (i == 0 && trial % 5 != 0) continue;  // now and then an edge into the leader, which it ignores
+        const int m = n == 1 ? 0 : 1 + static_cast<int>(rng() % std::min(3, n - 1));
+        std::vector<int> from;
+        while (static_cast<int>(from.size()) < m) {
+          const int j = static_cast<int>(rng() % n);
+          if (j != i && std::find(from.begin(), from.end(), j) == from.end()) from.push_back(j);
+        }
+        for (int j : from) F.edges.push_back({i, j, in(0.5, 2.0)});
+        max_in = std::max(max_in, from.size());
+      }
+      const pfmc::Graph graph = pfmc::Graph::build(n, F.edges);
+
+      // Per-parafoil inputs as simulate() keeps them; lanes past n hold 1.0 in the kernel.
+      std::vector<pfmc::VehicleParams> vp(kWidth);
+      std::vector<pfmc::Vec2> x(n), v(n), V(n), w(n);
+      std::vector<double> rep_x(kWidth, 0.0), rep_y(kWidth, 0.0), nsq(kWidth, 1e60), aw(n), trim_h(n), h(n), vh(n);
+      std::vector<char> up(n);
+      std::vector<pfmc::VehicleState> st(n);
+      pfmc::lanes::ActuateBlock b{};
+      std::vector<pfmc::VehicleLimits> limits;
+      limits.reserve(kWidth);
+      for (int l = 0; l < kWidth; ++l) {
+        pfmc::VehicleParams& p = vp[l];
+        p.response_time_s = in(0.5, 2.0);
+        p.min_airspeed_mps = in(8.0, 10.0);
+        p.max_airspeed_mps = p.min_airspeed_mps + in(2.0, 6.0);
+        p.max_turn_rate_rad_s = in(0.2, 0.5);
+        p.max_gamma_rate_rad_s = in(0.05, 0.2);
+        pfmc::lanes::set_vehicle(b, l, limits.emplace_back(p));
+        b.heading_rad[l] = in(-3.1, 3.1);
+        b.gamma_rad[l] = in(-0.5, -0.1);
+        b.airspeed_mps[l] = in(9.0, 13.0);
+      }
+      for (int i = 0; i < n; ++i) {
+        up[i] = i == 0 || u01(rng) < 0.85;  // the leader flies
+        x[i] = pfmc::Vec2(in(-2000, 2000), in(-2000, 2000));
+        v[i] = pfmc::Vec2(in(-15, 15), in(-15, 15));
+        V[i] = u01(rng) < 0.03 ? pfmc::Vec2(1e-12, -1e-12) : pfmc::Vec2(in(-12, 12), in(-12, 12));
+        w[i] = pfmc::Vec2(in(-6, 6), in(-6, 6));
+        rep_x[i] = u01(rng) < 0.5 ? 0.0 : in(-30, 30);
+        rep_y[i] = rep_x[i] == 0.0 ? 0.0 : in(-30, 30);
+        nsq[i] = u01(rng) < 0.3 ? in(0.0, 2000.0) : in(1600.0, 1e6);
+        aw[i] = u01(rng) < 0.6 ? 0.0 : u01(rng) < 0.2 ? 1.0 : in(0.0, 1.0);
+        trim_h[i] = in(9.0, 12.0);
+        h[i] = u01(rng) < 0.05 ? -3.0 : in(0.0, 2000.0);
+        vh[i] = u01(rng) < 0.02 ? 0.0 : in(8.0, 13.0);
+        st[i].heading_rad = b.heading_rad[i];
+        st[i].gamma_rad = b.gamma_rad[i];
+        st[i].airspeed_mps = b.airspeed_mps[i];
+        still += i > 0 && V[i].squaredNorm() <= 1e-18;
+        avoiding += aw[i] > 0.0;
+        crowded += nsq[i] < F.separation_full_m * F.separation_full_m;
+      }
+      // The in-edge slots as simulate()'s constructor lays them out.
+      const std::size_t slots = std::max<std::size_t>(max_in, 1) * kWidth;
+      std::vector<std::int32_t> in_from(slots, -1);
+      std::vector<double> in_weight(slots, 0.0), in_off_x(slots, 0.0), in_off_y(slots, 0.0);
+      for (int i = 0; i < n; ++i) {
+        for (std::size_t e = 0; e < graph.in[i].size(); ++e) {
+          const std::size_t at = e * kWidth + i;
+          in_from[at] = graph.in[i][e].from;
+          in_weight[at] = graph.in[i][e].weight;
+          in_off_x[at] = (F.offsets_m[i] - F.offsets_m[graph.in[i][e].from]).x();
+          in_off_y[at] = (F.offsets_m[i] - F.offsets_m[graph.in[i][e].from]).y();
+        }
+      }
+      pfmc::lanes::ControlIo io;
+      io.n_parafoils = n;
+      io.n_in_slots = static_cast<int>(max_in);
+      io.airborne = up.data();
+      io.x_m = x.data()->data();
+      io.v_mps = v.data()->data();
+      io.svv_mps = V.data()->data();
+      io.wind_est_mps = w.data()->data();
+      io.rep_x_m = rep_x.data();
+      io.rep_y_m = rep_y.data();
+      io.nearest_sq_m2 = nsq.data();
+      io.avoid_w = aw.data();
+      io.trim_h_mps = trim_h.data();
+      io.height_m = h.data();
+      io.va_h_mps = vh.data();
+      io.heading_rad = b.heading_rad;
+      io.heading_stride = 1;
+      io.in_from = in_from.data();
+      io.in_weight = in_weight.data();
+      io.in_offset_x_m = in_off_x.data();
+      io.in_offset_y_m = in_off_y.data();
+      pfmc::lanes::ControlParams cp{};
+      cp.k_position_s2 = F.k_position_s2;
+      cp.max_formation_accel_mps2 = F.max_formation_accel_mps2;
+      cp.lambda_s = F.lambda_s;
+      cp.eta_s = F.eta_s;
+      cp.k_v_s = F.k_v_s;
+      cp.rho0 = F.rho0;
+      cp.separation_full_m = F.separation_full_m;
+      cp.separation_zero_m = F.separation_zero_m;
+      cp.separation_full_sq_m2 = F.separation_full_m * F.separation_full_m;
+      const pfmc::Vec2 v_d(in(-12, 12), in(-12, 12)), v_d_dot(in(-3, 3), in(-3, 3));
+      cp.v_d_x_mps = v_d.x();
+      cp.v_d_y_mps = v_d.y();
+      cp.v_d_dot_x_mps2 = v_d_dot.x();
+      cp.v_d_dot_y_mps2 = v_d_dot.y();
+      cp.lead_distance_m = u01(rng) < 0.05 ? 0.3 : in(1.0, 5000.0);
+      cp.inv_lead_ground_speed = 1.0 / std::max(v[0].norm(), 0.5);
+      cp.leader_slope_fixed = u01(rng) < 0.3;
+      cp.leader_tan_gamma_cmd = -1.0 / 2.2;
+      for (int l = 0; l < kWidth; ++l) b.active[l] = l < n && up[l] ? -1 : 0;
+
+      const pfmc::lanes::ActuateBlock before = b;
+      k->control_actuate(io, cp, b, dt);
+
+      for (int i = 0; i < n; ++i) {
+        if (!up[i]) {
+          ASSERT_TRUE(same(before.heading_rad[i], b.heading_rad[i])) << "a landed lane is left alone";
+          continue;
+        }
+        // Run::control's scalar code for parafoil i.
+        pfmc::Vec2 u_i;
+        double tg;
+        const double gs = v[i].norm();
+        if (i == 0) {
+          u_i = pfmc::velocity_term_mps2(F.lambda_s, 0.0, v[0], pfmc::Vec2::Zero(), v_d, v_d_dot) +
+                pfmc::obstacle_term_mps2(aw[0] * F.k_v_s, F.rho0, V[0], pfmc::Vec2(rep_x[0], rep_y[0]));
+          tg = cp.leader_slope_fixed ? cp.leader_tan_gamma_cmd
+                                     : pfmc::glide_slope_command_tan(h[0], cp.lead_distance_m, gs, vh[0]);
+        } else {
+          const double V_sq = V[i].squaredNorm();
+          const pfmc::Vec2 dir = V_sq > 1e-18 ? pfmc::Vec2(V[i] * (1.0 / std::sqrt(V_sq)))
+                                              : pfmc::Vec2(std::cos(st[i].heading_rad), std::sin(st[i].heading_rad));
+          pfmc::FollowerInputs fi;
+          fi.consensus_error_m = pfmc::consensus_error_m(graph, i, x.data(), F.offsets_m.data(), up.data());
+          fi.consensus_velocity_mps = pfmc::consensus_velocity_mps(graph, i, v.data(), up.data());
+          fi.v_mps = v[i];
+          fi.v_d_mps = v_d;
+          fi.v_d_dot_mps2 = v_d_dot;
+          fi.svv_mps = V[i];
+          fi.v_svv_mps = dir * ground_speed_along(dir, trim_h[i], w[i]);
+          fi.repulsion_sum_m = pfmc::Vec2(rep_x[i], rep_y[i]);
+          fi.avoidance_weight = aw[i];
+          fi.nearest_m = nsq[i] < cp.separation_full_sq_m2 ? std::sqrt(nsq[i]) : F.separation_full_m;
+          u_i = pfmc::follower_command_mps2(F, fi);
+          tg = pfmc::glide_slope_command_tan(h[i], cp.lead_distance_m * gs * cp.inv_lead_ground_speed, gs, vh[i]);
+        }
+        // Then the actuation stage.
+        pfmc::VehicleState s = st[i];
+        const pfmc::VehicleCommand cmd =
+            pfmc::command_from_accel(limits[i], v[i], u_i, vp[i].response_time_s, w[i], tg, s.heading_rad);
+        pfmc::actuate(limits[i], cmd, dt, s);
+        double horizontal;
+        const pfmc::Vec3 va = pfmc::air_velocity_mps(s, horizontal);
+        ASSERT_TRUE(same(s.heading_rad, b.heading_rad[i])) << "trial " << trial << " lane " << i << " of " << n;
+        ASSERT_TRUE(same(s.gamma_rad, b.gamma_rad[i])) << "trial " << trial << " lane " << i << " of " << n;
+        ASSERT_TRUE(same(s.airspeed_mps, b.airspeed_mps[i])) << "trial " << trial << " lane " << i << " of " << n;
+        ASSERT_TRUE(same(va.x(), b.va_x_mps[i]) && same(va.y(), b.va_y_mps[i]) && same(va.z(), b.va_z_mps[i]))
+            << "trial " << trial << " lane " << i << " of " << n;
+        ASSERT_TRUE(same(horizontal, b.va_h_mps[i])) << "trial " << trial << " lane " << i << " of " << n;
+        ++checked;
+      }
+    }
+    EXPECT_GT(checked, 12000);
+    EXPECT_GT(still, 100);     // the heading fallback, lane by lane
+    EXPECT_GT(avoiding, 5000);  // a_i > 0
+    EXPECT_GT(crowded, 3000);   // the separation priority
+  }
+  std::printf("control kernel tested on %d instruction set(s)\n", tested);
+}
