@@ -2,6 +2,7 @@
 // failure at run time, 2 bad input or usage, 3 a campaign over its failure
 // budget.
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -126,7 +127,7 @@ int run_runner(const pfmc::Campaign& c, const std::string& out, const pfmc::Runn
   ex.threads = opt.threads > 0 ? opt.threads : static_cast<int>(std::thread::hardware_concurrency());
   ex.wall_time_s = res.wall_time_s;
   ex.runs_simulated = (res.runs_done - res.runs_resumed) * c.cases.size();
-  ex.step_loop_isa = pfmc::lanes::isa_name(pfmc::lanes::kernels().isa);
+  ex.step_loop_isa = pfmc::lanes::isa_name(pfmc::lanes::kernels(pfmc::step_isa()).isa);
   return kExitOk;
 }
 
@@ -261,7 +262,7 @@ int cmd_simulate(const std::string& file, const std::string& gusts, std::uint64_
 
   const pfmc::RunInputs inputs = pfmc::nominal_inputs(sc, seed);
   CsvTrajectory traj;
-  const pfmc::RunResult r = pfmc::simulate(sc, inputs, &traj);
+  const pfmc::RunResult r = pfmc::simulate(sc, inputs, &traj, pfmc::step_isa());
 
   json summary = pfmc::record_json(r);
   summary["inputs"] = {{"scenario_file", file},
@@ -500,6 +501,17 @@ int cmd_sweep(const std::string& file, int threads, const std::string& out_arg, 
 }  // namespace
 
 int main(int argc, char** argv) {
+  // PFMC_SIMD=generic|avx2|avx512 asks for a narrower instruction set of the
+  // step loop's vector stages than the widest this processor runs (for
+  // checking that records do not depend on it); one it cannot run is ignored.
+  if (const char* want = std::getenv("PFMC_SIMD"); want && *want) {
+    pfmc::lanes::Isa isa;
+    if (!pfmc::lanes::parse_isa(want, isa)) {
+      std::cerr << "error: PFMC_SIMD: expected generic, avx2 or avx512, got \"" << want << "\"\n";
+      return kExitBadInput;
+    }
+    if (pfmc::lanes::kernels_for(isa)) pfmc::set_step_isa(isa);
+  }
   CLI::App app{"pfmc: Monte Carlo wind-robustness studies of multi-parafoil formations"};
   app.require_subcommand(1);
   {
@@ -507,7 +519,7 @@ int main(int argc, char** argv) {
     app.set_version_flag("--version", "pfmc " + prov["pfmc_version"].get<std::string>() + " (commit " +
                                           prov["git_commit"].get<std::string>() + ", model " +
                                           prov["model_hash"].get<std::string>() + ", step loop " +
-                                          pfmc::lanes::isa_name(pfmc::lanes::kernels().isa) + ")");
+                                          pfmc::lanes::isa_name(pfmc::lanes::kernels(pfmc::step_isa()).isa) + ")");
   }
 
   std::string validate_file;

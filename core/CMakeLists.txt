@@ -1,12 +1,13 @@
-# The lane kernels, built once per vector instruction set (core/lanes.hpp);
-# the generic set is the scalar code (lanes_scalar.cpp). -mavx512f alone
+# The lane kernels, built once per instruction set (core/lanes.hpp): generic
+# (a double per lane, the baseline flags), AVX2 and AVX-512. -mavx512f alone
 # enables fused multiply-adds, so -ffp-contract=off is part of each set's
 # flags here as well as at the top level: no build of these files may round
 # differently from the scalar code.
+set(PFMC_LANES_FLAGS_generic -ffp-contract=off)
 set(PFMC_LANES_FLAGS_avx2 -mavx2 -ffp-contract=off)
 set(PFMC_LANES_FLAGS_avx512 -mavx512f -mavx512dq -mavx512vl -mavx512bw -ffp-contract=off)
 set(PFMC_LANES_OBJECTS "")
-foreach(isa avx2 avx512)
+foreach(isa generic avx2 avx512)
   add_library(pfmc_lanes_${isa} OBJECT lanes_kernels.cpp)
   target_include_directories(pfmc_lanes_${isa} PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_definitions(pfmc_lanes_${isa} PRIVATE PFMC_LANES_ISA=${isa})
@@ -29,7 +30,6 @@ add_library(pfmc_core
   wind.cpp
   energy.cpp
   lanes.cpp
-  lanes_scalar.cpp
   simulate.cpp
   ${PFMC_LANES_OBJECTS}
 )

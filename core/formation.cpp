@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "core/fastmath.hpp"
+#include "core/stages.hpp"
 
 namespace pfmc {
 
@@ -63,9 +63,7 @@ Vec2 velocity_term_mps2(double lambda_s, double eta_s, const Vec2& v_i_mps,
   return v_d_dot_mps2 - lambda_s * (v_i_mps - v_d_mps) - eta_s * consensus_velocity_mps;
 }
 
-double repulsion_weight(double distance_m) {
-  return kRepulsionScale * fm::exp(distance_m * kRepulsionExponent_per_m);
-}
+double repulsion_weight(double distance_m) { return stages::repulsion_weight(distance_m); }
 
 Vec2 repulsion_sum_m(const Vec2* rel_m, int n_rel) {
   Vec2 rep = Vec2::Zero();

@@ -54,7 +54,7 @@ double ground_speed_along(const Vec2& d, double va_mps, const Vec2& w_mps) {
 /// is allocated by the constructor.
 class Run {
  public:
-  Run(const Scenario& sc, const RunInputs& in, StepObserver* observer);
+  Run(const Scenario& sc, const RunInputs& in, StepObserver* observer, lanes::Isa isa);
   Run(const Run&) = delete;
   Run& operator=(const Run&) = delete;
 
@@ -69,26 +69,33 @@ class Run {
   void separation();
   void control();
   void actuate();
-  void copy_actuation_inputs();  ///< into the blocks, for the kernels without actuate_from
   void integrate();  ///< also ends the step
-  void scalar_events();
+  void events();
+  void list_pairs();  ///< the pairs the separation stage looks at
+  /// The airborne pairs (i < j, as i·n + j, in order) within reach_m of
+  /// each other on x and on y; every airborne pair for small formations.
+  void near_pairs(const double* px, const double* py, double reach_m, std::vector<std::int64_t>& out);
+  /// Formations up to this size look at every pair: a sort costs more than it saves.
+  static constexpr int kAllPairsUpTo = 12;
   void hold_terrain_off(int i, double x_m, double y_m, double margin_m);
-  // The vehicle state the actuation writes: in the block itself when it
-  // reads its inputs in place (one block), else in st and va.
-  double heading_of(int i) const { return state_in_block ? act[0].heading_rad[i] : st[i].heading_rad; }
-  double gamma_of(int i) const { return state_in_block ? act[0].gamma_rad[i] : st[i].gamma_rad; }
-  double airspeed_of(int i) const { return state_in_block ? act[0].airspeed_mps[i] : st[i].airspeed_mps; }
-  Vec3 va_of(int i) const {
-    return state_in_block ? Vec3(act[0].va_x_mps[i], act[0].va_y_mps[i], act[0].va_z_mps[i]) : va[i];
-  }
-  double va_h_of(int i) const { return state_in_block ? act[0].va_h_mps[i] : va_h[i]; }
+  Vec3 va_of(int i) const { return Vec3(va_x[i], va_y[i], va_z[i]); }
   bool finite_state(int i) const {
     // One test for six numbers: a NaN or infinity anywhere makes the sum's
     // difference with itself NaN. (A finite sum that overflows counts as a
     // failure too, which a state of ~1e308 is.)
-    const Vec3& p = st[i].p_m;
-    const double sum = p.x() + p.y() + p.z() + heading_of(i) + gamma_of(i) + airspeed_of(i);
+    const Vec3& p = pos[i];
+    const double sum = p.x() + p.y() + p.z() + heading[i] + gamma[i] + airspeed[i];
     return sum - sum == 0.0;
+  }
+  /// Parafoil i's state as one struct, for the observer.
+  VehicleState vehicle_state(int i) const {
+    VehicleState out;
+    out.p_m = pos[i];
+    out.heading_rad = heading[i];
+    out.gamma_rad = gamma[i];
+    out.airspeed_mps = airspeed[i];
+    out.turn_rate_rad_s = turn_rate[i];
+    return out;
   }
   RunResult finish();
 
@@ -109,11 +116,14 @@ class Run {
   const double cos_plan;
   const double obstacle_reach_m;
 
-  std::vector<VehicleState> st;
+  // Every parafoil's state has one home, whatever the instruction set: these
+  // arrays, structure-of-arrays and padded to lanes::padded(n) for the kernels.
+  std::vector<Vec3> pos;  // position [m]
+  std::vector<double> heading, gamma, airspeed, turn_rate;  // [rad], [rad], [m/s], [rad/s]
+  std::vector<double> va_x, va_y, va_z, va_h;  // air velocity (Eq. 1 without wind) and V cos γ [m/s]
+  std::vector<double> max_turn_accel_seen;     // running max of V |φ̇| [m/s²]
   std::vector<char> airborne;
   std::vector<Vec2> x, v, wind, wind_est, gust, aim, land_off, u;
-  std::vector<Vec3> va;          // air velocity (Eq. 1 without wind), refreshed after each actuation
-  std::vector<double> va_h;      // its horizontal magnitude V cos γ [m/s]
   // The terrain test's hold-off (integrate): the margin left [m], the bound's
   // slope near where it was found [m/m], and the |Δx|+|Δy| still inside that [m].
   std::vector<double> terrain_skip_m, terrain_skip_slope, terrain_skip_reach_m;
@@ -128,32 +138,22 @@ class Run {
   std::vector<unsigned char> in_collision, in_near;
   std::vector<double> tan_gamma;  // glide-slope command tan γ_cmd
   std::vector<Vec2> v_svv_buf;    // the SVV resultant's direction flown at trim ground speed
-  // The actuation and separation stages run in SIMD lanes (core/lanes.hpp).
+  // The vector stages (core/lanes.hpp): the actuation's and separation's
+  // inputs and outputs as the kernels read them.
   const lanes::Kernels& kernels;
-  std::vector<lanes::ActuateBlock> act;
-  bool actuate_in_place = false;  // one block, its inputs read from the arrays below (lanes::ActuateSources)
-  bool state_in_block = false;    // the same: heading, γ, V and the air velocity are read from the block
-  lanes::ActuateSources act_src;
-  std::vector<VehicleLimits> limits;
-  std::vector<std::int64_t> pair_active, pair_masks;
+  std::vector<double> veh_consts;  // ten per-vehicle constant columns of the actuation
+  std::vector<std::int64_t> active;  // −1 airborne, 0 not (padded)
+  std::vector<double> act_in;        // seven input columns of the actuation (padded)
+  lanes::ActuateIo act_io;
+  std::vector<std::int32_t> pair_first, pair_second;
+  std::vector<std::int64_t> pair_keys, event_keys;  // the pairs looked at, as i·n + j
+  std::vector<std::int64_t> flagged;                // pairs within the near-miss distance at their last step
+  std::vector<int> by_x;
+  std::vector<double> event_x, event_y;
+  std::vector<std::int64_t> pair_masks;
   std::vector<double> pair_p, pair_v, pair_out, pair_scratch;
   lanes::PairIo pair_io;
   lanes::PairParams pair_params{};
-  // Guidance, control and events run in lanes when the set has their
-  // kernels and the formation fits one block (control only while the leader flies).
-  bool events_in_lanes = false;  // the separation events with pairs as lanes (lanes::EventsIo)
-  lanes::EventsIo events_io;
-  std::vector<std::array<int, 2>> pair_of;  // pair number → (i, j), i < j
-  bool guide_in_lanes = false;  // the traction and obstacle range test, leader included (lanes::GuideIo)
-  lanes::GuideIo guide_io;
-  std::vector<double> peak_consts;  // seven per-peak arrays of n_peaks, for guide_io
-  alignas(64) double v_t_x[lanes::kWidth]{}, v_t_y[lanes::kWidth]{};
-  bool control_in_lanes = false;
-  bool formation_in_lanes = false;  // this step: control_actuate does the formation's control and the actuation
-  std::vector<std::int32_t> in_from;
-  std::vector<double> in_weight, in_offset_x, in_offset_y, trim_h;
-  lanes::ControlIo control_io;
-  lanes::ControlParams control_params{};
 
   RunResult r;
   double aim_z = 0.0;
@@ -184,7 +184,7 @@ class Run {
   Vec2 v_d = Vec2::Zero(), v_d_dot = Vec2::Zero();
 };
 
-Run::Run(const Scenario& sc_, const RunInputs& in_, StepObserver* observer_)
+Run::Run(const Scenario& sc_, const RunInputs& in_, StepObserver* observer_, lanes::Isa isa)
     : sc(sc_),
       in(in_),
       observer(observer_),
@@ -200,47 +200,29 @@ Run::Run(const Scenario& sc_, const RunInputs& in_, StepObserver* observer_)
       tan_plan(-1.0 / sc.energy.planning_glide_ratio),
       cos_plan(1.0 / std::sqrt(1.0 + tan_plan * tan_plan)),
       obstacle_reach_m(sc.svv.buffer_m),
-      kernels(lanes::kernels()),
+      kernels(lanes::kernels(isa)),
       mean_wind(in.mean_wind),
       gusts(sc.gusts, n, in.campaign_seed, in.run_index, in.mean_wind.toward_rad, dt) {
-  // Everything the loop touches is allocated here, once.
-  st.resize(n);
+  // Everything the loop touches is allocated here, once. The lane columns
+  // are padded; entries past the last parafoil stay inactive with inputs
+  // that keep every kernel on its fast path.
+  const int np = lanes::padded(n);
+  pos.resize(n);
+  for (auto* a : {&heading, &gamma, &turn_rate, &va_x, &va_y, &va_z, &va_h, &max_turn_accel_seen}) a->assign(np, 0.0);
+  airspeed.assign(np, in.vehicles[0].trim_airspeed_mps);
   airborne.assign(n, 1);
   for (auto* a : {&x, &v, &wind, &wind_est, &gust, &aim, &land_off, &u, &rep, &v_svv_buf}) a->resize(n);
-  va.resize(n);
-  va_h.resize(n);
   terrain_skip_m.assign(n, -1.0);
   terrain_skip_slope.assign(n, 0.0);
   terrain_skip_reach_m.assign(n, -1.0);
-  for (auto* a : {&vz, &height_agl, &height_above_aim, &avoid_w, &nearest_sq, &tan_gamma}) a->resize(n);
+  for (auto* a : {&vz, &height_agl, &height_above_aim, &avoid_w, &nearest_sq}) a->resize(n);
+  tan_gamma.resize(n);
   obs_buf.resize(static_cast<std::size_t>(n) * std::max(n_peaks, 1));
   field.resize(n);
   field_total.resize(n);
   peak_active.resize(std::max(n_peaks, 1));
   in_collision.assign(static_cast<std::size_t>(n) * n, 0);
   in_near.assign(static_cast<std::size_t>(n) * n, 0);
-  const int n_blocks = (n + lanes::kWidth - 1) / lanes::kWidth;
-  act.resize(n_blocks);
-  limits.reserve(n);
-  for (int i = 0; i < n; ++i) limits.emplace_back(in.vehicles[i]);
-  for (int i = 0; i < static_cast<int>(act.size()) * lanes::kWidth; ++i) {
-    // Lanes past the last parafoil copy parafoil 0 and stay inactive; their
-    // inputs are set to values that keep every kernel on its fast path.
-    const int src = i < n ? i : 0;
-    const VehicleParams& vp = in.vehicles[src];
-    const VehicleLimits& lim = limits[i < n ? i : 0];
-    lanes::ActuateBlock& b = act[i / lanes::kWidth];
-    const int l = i % lanes::kWidth;
-    lanes::set_vehicle(b, l, lim);
-    b.active[l] = 0;
-    b.v_x_mps[l] = b.v_y_mps[l] = vp.trim_airspeed_mps;
-    b.u_x_mps2[l] = b.u_y_mps2[l] = b.wind_est_x_mps[l] = b.wind_est_y_mps[l] = 0.0;
-    b.tan_gamma_cmd[l] = lim.tan_gamma_shallow;
-    b.heading_rad[l] = b.gamma_rad[l] = b.turn_rate_rad_s[l] = 0.0;
-    b.airspeed_mps[l] = vp.trim_airspeed_mps;
-    b.va_x_mps[l] = b.va_y_mps[l] = b.va_z_mps[l] = b.va_h_mps[l] = 0.0;
-    b.max_turn_accel_seen_mps2[l] = 0.0;
-  }
 
   r.parafoil_status.assign(n, RunStatus::timeout);
   r.landing_error_m.assign(n, kUnset);
@@ -250,38 +232,65 @@ Run::Run(const Scenario& sc_, const RunInputs& in_, StepObserver* observer_)
 
   for (int i = 0; i < n; ++i) {
     const ReleaseState& rs = in.release[i];
-    st[i].p_m = rs.p_m;
-    st[i].heading_rad = rs.heading_rad;
-    st[i].gamma_rad = rs.gamma_rad;
-    st[i].airspeed_mps = rs.airspeed_mps;
-    va[i] = air_velocity_mps(st[i], va_h[i]);
+    pos[i] = rs.p_m;
+    heading[i] = rs.heading_rad;
+    gamma[i] = rs.gamma_rad;
+    airspeed[i] = rs.airspeed_mps;
+    const Vec3 va0 = air_velocity_mps(vehicle_state(i), va_h[i]);
+    va_x[i] = va0.x();
+    va_y[i] = va0.y();
+    va_z[i] = va0.z();
     land_off[i] = F.landing_offsets_m[i];
     aim[i] = sc.target_m.head<2>() + land_off[i];
   }
   aim_z = sc.target_m.z();
-  // The block carries each vehicle's heading, γ and V from step to step.
-  for (int i = 0; i < n; ++i) {
-    lanes::ActuateBlock& b = act[i / lanes::kWidth];
-    b.heading_rad[i % lanes::kWidth] = st[i].heading_rad;
-    b.gamma_rad[i % lanes::kWidth] = st[i].gamma_rad;
-    b.airspeed_mps[i % lanes::kWidth] = st[i].airspeed_mps;
+
+  // The actuation's columns: ten constants per vehicle, seven inputs per step.
+  veh_consts.assign(10 * static_cast<std::size_t>(np), 0.0);
+  act_in.assign(7 * static_cast<std::size_t>(np), 0.0);
+  active.assign(np, 0);
+  auto col = [np](std::vector<double>& a, int c) { return a.data() + static_cast<std::size_t>(c) * np; };
+  for (int i = 0; i < np; ++i) {
+    const VehicleLimits lim(in.vehicles[i < n ? i : 0]);
+    const VehicleParams& vp = *lim.params;
+    const double c[10] = {vp.response_time_s,       lim.inv_response_time_s, lim.tan_gamma_steep,
+                          lim.tan_gamma_shallow,    vp.min_airspeed_mps,     vp.max_airspeed_mps,
+                          lim.max_turn_accel_mps2,  vp.max_turn_rate_rad_s,  vp.max_gamma_rate_rad_s,
+                          vp.max_airspeed_rate_mps2};
+    for (int c_i = 0; c_i < 10; ++c_i) col(veh_consts, c_i)[i] = c[c_i];
+    col(act_in, 0)[i] = col(act_in, 1)[i] = vp.trim_airspeed_mps;  // ground velocity
+    col(act_in, 6)[i] = lim.tan_gamma_shallow;
   }
-  actuate_in_place = kernels.actuate_from != nullptr && n <= lanes::kWidth;
-  state_in_block = actuate_in_place;
-  for (int i = 0; i < n; ++i) {  // the release air velocity, for the first step
-    lanes::ActuateBlock& b = act[i / lanes::kWidth];
-    const int l = i % lanes::kWidth;
-    b.va_x_mps[l] = va[i].x();
-    b.va_y_mps[l] = va[i].y();
-    b.va_z_mps[l] = va[i].z();
-    b.va_h_mps[l] = va_h[i];
-  }
-  act_src.n_parafoils = n;
-  act_src.airborne = airborne.data();
-  act_src.v_mps = v.data()->data();
-  act_src.u_mps2 = u.data()->data();
-  act_src.wind_est_mps = wind_est.data()->data();
-  act_src.tan_gamma_cmd = tan_gamma.data();
+  lanes::ActuateIo& io = act_io;
+  io.n_parafoils = n;
+  io.active = active.data();
+  io.horizon_s = col(veh_consts, 0);
+  io.inv_response_time_s = col(veh_consts, 1);
+  io.tan_gamma_steep = col(veh_consts, 2);
+  io.tan_gamma_shallow = col(veh_consts, 3);
+  io.min_airspeed_mps = col(veh_consts, 4);
+  io.max_airspeed_mps = col(veh_consts, 5);
+  io.max_turn_accel_mps2 = col(veh_consts, 6);
+  io.max_turn_rate_rad_s = col(veh_consts, 7);
+  io.max_gamma_rate_rad_s = col(veh_consts, 8);
+  io.max_airspeed_rate_mps2 = col(veh_consts, 9);
+  io.v_x_mps = col(act_in, 0);
+  io.v_y_mps = col(act_in, 1);
+  io.u_x_mps2 = col(act_in, 2);
+  io.u_y_mps2 = col(act_in, 3);
+  io.wind_est_x_mps = col(act_in, 4);
+  io.wind_est_y_mps = col(act_in, 5);
+  io.tan_gamma_cmd = col(act_in, 6);
+  io.heading_rad = heading.data();
+  io.gamma_rad = gamma.data();
+  io.airspeed_mps = airspeed.data();
+  io.turn_rate_rad_s = turn_rate.data();
+  io.va_x_mps = va_x.data();
+  io.va_y_mps = va_y.data();
+  io.va_z_mps = va_z.data();
+  io.va_h_mps = va_h.data();
+  io.max_turn_accel_seen_mps2 = max_turn_accel_seen.data();
+
   forecast_wind = mean_wind.at(sc.energy.final_gate_height_m);
   plan = [&] {
     double extent = 0.0;
@@ -294,14 +303,22 @@ Run::Run(const Scenario& sc_, const RunInputs& in_, StepObserver* observer_)
   sin_ref_step = std::sin(F.ref_turn_rate_rad_s * dt);
   cut_sq = F.repulsion_cutoff_m * F.repulsion_cutoff_m;
   // The separation kernel's inputs and outputs, one entry per parafoil, and its scratch.
-  pair_active.resize(n);
-  pair_masks.resize(2 * static_cast<std::size_t>(lanes::pair_lanes(n)));
+  const int max_pairs = n * (n - 1) / 2;
+  pair_first.reserve(max_pairs);
+  pair_second.reserve(max_pairs);
+  pair_keys.reserve(max_pairs);
+  event_keys.reserve(2 * static_cast<std::size_t>(max_pairs));
+  flagged.reserve(max_pairs);
+  by_x.reserve(n);
+  event_x.resize(n);
+  event_y.resize(n);
+  pair_masks.resize(2 * static_cast<std::size_t>(lanes::padded(max_pairs)));
   pair_p.resize(3 * static_cast<std::size_t>(n));
   pair_v.resize(3 * static_cast<std::size_t>(n));
   pair_out.resize(3 * static_cast<std::size_t>(n));
-  pair_scratch.resize(9 * static_cast<std::size_t>(lanes::pair_lanes(n)));
+  pair_scratch.resize(9 * static_cast<std::size_t>(lanes::padded(max_pairs)));
   pair_io.n_parafoils = n;
-  pair_io.active = pair_active.data();
+  pair_io.active = active.data();
   pair_io.p_x_m = pair_p.data();
   pair_io.p_y_m = pair_p.data() + n;
   pair_io.p_z_m = pair_p.data() + 2 * n;
@@ -315,105 +332,6 @@ Run::Run(const Scenario& sc_, const RunInputs& in_, StepObserver* observer_)
   pair_io.mask_scratch = pair_masks.data();
   pair_params = lanes::PairParams{cut_sq, F.separation_lookahead_s, F.separation_lookahead_s * F.separation_lookahead_s};
   sep_full_sq = F.separation_full_m * F.separation_full_m;
-  events_in_lanes = kernels.events != nullptr && n <= lanes::kWidth;
-  if (events_in_lanes) {
-    for (int i = 0; i < n; ++i)
-      for (int j = i + 1; j < n; ++j) pair_of.push_back({i, j});
-    events_io.n_parafoils = n;
-    events_io.p_m = st[0].p_m.data();
-    events_io.p_stride = static_cast<int>(sizeof(VehicleState) / sizeof(double));
-    events_io.airborne = airborne.data();
-    events_io.collision_sq_m2 = sc.collision_distance_m * sc.collision_distance_m;
-    events_io.near_miss_sq_m2 = sc.near_miss_distance_m * sc.near_miss_distance_m;
-  }
-  guide_in_lanes = kernels.guide != nullptr && n <= lanes::kWidth;
-  if (guide_in_lanes) {
-    static_assert(sizeof(VehicleState) % sizeof(double) == 0 && offsetof(VehicleState, p_m) == 0);
-    peak_consts.resize(7 * static_cast<std::size_t>(n_peaks));
-    double* pc = peak_consts.data();
-    for (int q = 0; q < n_peaks; ++q) {
-      const Peak& pk = terrain.peaks[q];
-      pc[q] = pk.x_m;
-      pc[n_peaks + q] = pk.y_m;
-      pc[2 * n_peaks + q] = obstacles.inv_xs(q);
-      pc[3 * n_peaks + q] = obstacles.inv_ys(q);
-      pc[4 * n_peaks + q] = pk.height_m;
-      pc[5 * n_peaks + q] = obstacles.scale_m(q);
-      pc[6 * n_peaks + q] = obstacles.widest_m(q);
-    }
-    lanes::GuideIo& g = guide_io;
-    g.n_parafoils = n;
-    g.airborne = airborne.data();
-    g.p_m = st[0].p_m.data();
-    g.p_stride = static_cast<int>(sizeof(VehicleState) / sizeof(double));
-    g.land_off_m = land_off.data()->data();
-    g.aim_m = aim.data()->data();
-    g.n_peaks = n_peaks;
-    g.peak_x_m = pc;
-    g.peak_y_m = pc + n_peaks;
-    g.peak_inv_xs = pc + 2 * n_peaks;
-    g.peak_inv_ys = pc + 3 * n_peaks;
-    g.peak_height_m = pc + 4 * n_peaks;
-    g.peak_scale_m = pc + 5 * n_peaks;
-    g.peak_widest_m = pc + 6 * n_peaks;
-    g.v_t_x_mps = v_t_x;
-    g.v_t_y_mps = v_t_y;
-  }
-  std::size_t max_in = 0;
-  for (const auto& edges_in : graph.in) max_in = std::max(max_in, edges_in.size());
-  control_in_lanes = kernels.control_actuate != nullptr && n <= lanes::kWidth && max_in <= lanes::kMaxInSlots;
-  if (control_in_lanes) {
-    const std::size_t slots = max_in * lanes::kWidth;
-    in_from.assign(slots, -1);
-    in_weight.assign(slots, 0.0);
-    in_offset_x.assign(slots, 0.0);
-    in_offset_y.assign(slots, 0.0);
-    for (int i = 0; i < n; ++i) {
-      for (std::size_t e = 0; e < graph.in[i].size(); ++e) {
-        const Graph::In& edge = graph.in[i][e];
-        const std::size_t at = e * lanes::kWidth + i;
-        in_from[at] = edge.from;
-        in_weight[at] = edge.weight;
-        const Vec2 dh = F.offsets_m[i] - F.offsets_m[edge.from];  // as consensus_error_m forms it
-        in_offset_x[at] = dh.x();
-        in_offset_y[at] = dh.y();
-      }
-    }
-    trim_h.resize(n);
-    for (int i = 0; i < n; ++i) trim_h[i] = in.vehicles[i].trim_airspeed_mps * cos_plan;
-    static_assert(sizeof(Vec2) == 2 * sizeof(double) && sizeof(VehicleState) % sizeof(double) == 0);
-    lanes::ControlIo& io = control_io;
-    io.n_parafoils = n;
-    io.n_in_slots = static_cast<int>(max_in);
-    io.airborne = airborne.data();
-    io.x_m = x.data()->data();
-    io.v_mps = v.data()->data();
-    io.svv_mps = field_total.data()->data();
-    io.wind_est_mps = wind_est.data()->data();
-    io.rep_x_m = pair_io.rep_x_m;  // the pair kernel's own outputs, not the copies made after it
-    io.rep_y_m = pair_io.rep_y_m;
-    io.nearest_sq_m2 = pair_io.nearest_sq_m2;
-    io.avoid_w = avoid_w.data();
-    io.trim_h_mps = trim_h.data();
-    io.height_m = height_above_aim.data();
-    io.va_h_mps = state_in_block ? act[0].va_h_mps : va_h.data();
-    io.heading_rad = state_in_block ? act[0].heading_rad : &st[0].heading_rad;
-    io.heading_stride = state_in_block ? 1 : static_cast<int>(sizeof(VehicleState) / sizeof(double));
-    io.in_from = in_from.data();
-    io.in_weight = in_weight.data();
-    io.in_offset_x_m = in_offset_x.data();
-    io.in_offset_y_m = in_offset_y.data();
-    lanes::ControlParams& cp = control_params;
-    cp.k_position_s2 = F.k_position_s2;
-    cp.max_formation_accel_mps2 = F.max_formation_accel_mps2;
-    cp.lambda_s = F.lambda_s;
-    cp.eta_s = F.eta_s;
-    cp.k_v_s = F.k_v_s;
-    cp.rho0 = F.rho0;
-    cp.separation_full_m = F.separation_full_m;
-    cp.separation_zero_m = F.separation_zero_m;
-    cp.separation_full_sq_m2 = sep_full_sq;
-  }
   collision_sq = sc.collision_distance_m * sc.collision_distance_m;
   near_miss_sq = sc.near_miss_distance_m * sc.near_miss_distance_m;
   n_airborne = n;
@@ -421,13 +339,13 @@ Run::Run(const Scenario& sc_, const RunInputs& in_, StepObserver* observer_)
 
 void Run::sense() {
   // ---- sense: winds and the wind estimate --------------------------------
-  for (int i = 0; i < n; ++i) height_agl[i] = st[i].p_m.z() - h0;
+  for (int i = 0; i < n; ++i) height_agl[i] = pos[i].z() - h0;
   gusts.advance(t, height_agl.data(), gust.data());
   // The first step's estimate is the truth or, for the others, the mean wind.
   const WindEstimate estimate =
       k == 0 && sc.wind_estimate != WindEstimate::truth ? WindEstimate::mean : sc.wind_estimate;
   for (int i = 0; i < n; ++i) {
-    const Vec3& p = st[i].p_m;
+    const Vec3& p = pos[i];
     height_above_aim[i] = p.z() - aim_z;
     if (airborne[i]) {
       x[i] = p.head<2>();
@@ -444,7 +362,7 @@ void Run::sense() {
     }
     // The separation kernel's inputs, laid out a stage early: a vector load
     // spanning scalar stores still in flight waits for them (docs/performance.md).
-    pair_active[i] = airborne[i] ? -1 : 0;
+    active[i] = airborne[i] ? -1 : 0;
     pair_p[i] = p.x();
     pair_p[n + i] = p.y();
     pair_p[2 * n + i] = p.z();
@@ -457,7 +375,7 @@ void Run::sense() {
 void Run::guide() {
   // ---- guide: leader phase, SVV fields, avoidance priority ---------------
   leader_up = airborne[0];
-  h_lead = st[0].p_m.z() - aim_z;
+  h_lead = pos[0].z() - aim_z;
   if (leader_up && sc.energy.mode == EnergyMode::loiter_final) {
     const bool ccw = sc.energy.loiter_counterclockwise;
     if (leader_phase == Phase::approach || leader_phase == Phase::loiter) {
@@ -491,7 +409,7 @@ void Run::guide() {
   };
   auto guide = [&](int i, const Vec2& v_t) {
     Obstacle* ob = obs_buf.data() + static_cast<std::size_t>(i) * std::max(n_peaks, 1);
-    const int n_obs = obstacles.find(x[i], st[i].p_m.z(), obstacle_reach_m, ob);
+    const int n_obs = obstacles.find(x[i], pos[i].z(), obstacle_reach_m, ob);
     if (n_obs == 0) {  // the usual case
       traction_only(i, v_t);
       return;
@@ -501,7 +419,7 @@ void Run::guide() {
     field_total[i] = field[i].total();
     for (int p = 0; p < n_peaks; ++p) r.avoidance_steps_per_peak[p] += peak_active[p];
     double a = 0.0;
-    const double full_m = std::max(airspeed_of(i), 1.0) * F.avoidance_lookahead_s;
+    const double full_m = std::max(airspeed[i], 1.0) * F.avoidance_lookahead_s;
     const double none_m = std::max(sc.svv.buffer_m, full_m + 1.0);
     for (int q = 0; q < n_obs; ++q) {
       const double gap = ob[q].distance_m - ob[q].radius_m;
@@ -525,52 +443,11 @@ void Run::guide() {
   };
   // Followers pull along the formation's reference direction (in the final
   // leg that is the direction to their own aim point, the pattern being
-  // translated); once the leader is down each homes on its own aim. The
-  // guide kernel does the leader's traction and range test with theirs.
-  if (guide_in_lanes && leader_up) {
-    lanes::GuideParams gp{};
-    gp.omega_mps = sc.svv.omega_mps;
-    gp.counterclockwise = sc.energy.loiter_counterclockwise;
-    gp.clearance_m = terrain.clearance_margin_m;
-    gp.base_m = terrain.base_m;
-    gp.reach_m = obstacle_reach_m;
-    switch (leader_phase) {  // leader_traction's cases
-      case Phase::approach:
-      case Phase::loiter:
-        gp.mode = lanes::TractionMode::loiter;
-        gp.point_x_m = plan.loiter_centre_m.x();
-        gp.point_y_m = plan.loiter_centre_m.y();
-        gp.radius_m = sc.energy.loiter_radius_m;
-        break;
-      case Phase::downwind:
-        gp.mode = lanes::TractionMode::to_offset;
-        gp.point_x_m = plan.turn_entry_m.x();
-        gp.point_y_m = plan.turn_entry_m.y();
-        break;
-      case Phase::final_turn:
-        gp.mode = lanes::TractionMode::loiter;
-        gp.point_x_m = plan.turn_centre_m.x();
-        gp.point_y_m = plan.turn_centre_m.y();
-        gp.radius_m = plan.turn_radius_m;
-        break;
-      default: gp.mode = lanes::TractionMode::to_aim;
-    }
-    const unsigned search = kernels.guide(guide_io, gp);
-    for (int i = 0; i < n; ++i) {  // the leader is lane 0
-      if (!airborne[i]) continue;
-      const Vec2 v_t(v_t_x[i], v_t_y[i]);
-      if (search >> i & 1u) {
-        guide(i, v_t);
-      } else {  // no peak within reach
-        traction_only(i, v_t);
-      }
-    }
-  } else {
-    if (leader_up) guide(0, leader_traction(0));
-    for (int i = 1; i < n; ++i) {
-      if (!airborne[i]) continue;
-      guide(i, leader_up ? leader_traction(i) : traction_mps(sc.svv, x[i], aim[i]));
-    }
+  // translated); once the leader is down each homes on its own aim.
+  if (leader_up) guide(0, leader_traction(0));
+  for (int i = 1; i < n; ++i) {
+    if (!airborne[i]) continue;
+    guide(i, leader_up ? leader_traction(i) : traction_mps(sc.svv, x[i], aim[i]));
   }
 
   // ---- the formation reference v_d from the leader's SVV resultant -------
@@ -584,7 +461,7 @@ void Run::guide() {
     const Vec2& tot = field_total[0];
     const double tot_norm = tot.norm();
     if (!have_v_d_prev) {
-      v_d_dir = tot_norm > 1e-9 ? Vec2(tot / tot_norm) : Vec2(std::cos(heading_of(0)), std::sin(heading_of(0)));
+      v_d_dir = tot_norm > 1e-9 ? Vec2(tot / tot_norm) : Vec2(std::cos(heading[0]), std::sin(heading[0]));
     } else if (tot_norm > 1e-9) {
       const Vec2 want = tot / tot_norm;
       if (v_d_dir.dot(want) >= cos_ref_step) {
@@ -610,8 +487,8 @@ void Run::separation() {
   // direction of that approach (or of now, or across the relative velocity
   // when the parafoils are stacked), Eq. 22–23.
   // (Its inputs were laid out by sense(): see there.)
+  list_pairs();
   kernels.pairs(pair_io, pair_params);
-  if (control_in_lanes && leader_up) return;  // the control kernel reads pair_out itself
   for (int i = 0; i < n; ++i) {
     rep[i] = Vec2(pair_out[i], pair_out[n + i]);
     nearest_sq[i] = pair_out[2 * n + i];
@@ -623,7 +500,7 @@ void Run::control() {
   const double gs_lead = v[0].norm();
   const double inv_gs_lead = 1.0 / std::max(gs_lead, 0.5);
   const double s_lead_ground = [&] {
-    const double gs = gs_lead, vh = va_h_of(0);
+    const double gs = gs_lead, vh = va_h[0];
     switch (leader_phase) {
       case Phase::approach:
       case Phase::loiter: return std::max(h_lead, 0.0) * sc.energy.planning_glide_ratio * gs / std::max(vh, 0.1);
@@ -633,21 +510,17 @@ void Run::control() {
       default: return (x[0] - aim[0]).norm();
     }
   }();
-  // The whole formation in lanes while the leader flies; the scalar code
-  // below does the rest (and is the lanes' reference).
-  const bool in_lanes = control_in_lanes && leader_up;
-  formation_in_lanes = in_lanes;
-  const int scalar_end = in_lanes ? 0 : n;  // parafoils [0, scalar_end) in scalar code
-  // Stage by stage over the parafoils (see actuate below for why).
-  for (int i = leader_up ? 1 : 0; i < scalar_end; ++i) {  // v_svv: the followers' (and solo parafoils') reference
+  // Stage by stage over the parafoils: each parafoil's chain is long and
+  // dependent, and stage by stage the processor overlaps several.
+  for (int i = leader_up ? 1 : 0; i < n; ++i) {  // v_svv: the followers' (and solo parafoils') reference
     if (!airborne[i]) continue;
     const Vec2& V_i = field_total[i];
     const double V_i_sq = V_i.squaredNorm();
     const Vec2 dir_i = V_i_sq > 1e-18 ? Vec2(V_i * (1.0 / std::sqrt(V_i_sq)))
-                                      : Vec2(std::cos(heading_of(i)), std::sin(heading_of(i)));
+                                      : Vec2(std::cos(heading[i]), std::sin(heading[i]));
     v_svv_buf[i] = dir_i * ground_speed_along(dir_i, in.vehicles[i].trim_airspeed_mps * cos_plan, wind_est[i]);
   }
-  for (int i = 0; i < scalar_end; ++i) {
+  for (int i = 0; i < n; ++i) {
     if (!airborne[i]) continue;
     const Vec2& V_i = field_total[i];
     const double a = avoid_w[i];
@@ -673,12 +546,12 @@ void Run::control() {
       u[i] = velocity_term_mps2(F.lambda_s, 0.0, v[i], Vec2::Zero(), v_svv, Vec2::Zero()) + u_obs;
     }
   }
-  for (int i = 0; i < scalar_end; ++i) {
+  for (int i = 0; i < n; ++i) {
     if (!airborne[i]) continue;
 
     // Vertical channel: each parafoil's own glide slope to its own aim.
     const double h_i = height_above_aim[i];
-    const double gs = i == 0 ? gs_lead : v[i].norm(), vh = va_h_of(i);
+    const double gs = i == 0 ? gs_lead : v[i].norm(), vh = va_h[i];
     double tan_gamma_cmd;
     if (i == 0 && (leader_phase == Phase::approach || leader_phase == Phase::loiter)) {
       tan_gamma_cmd = tan_plan;
@@ -693,28 +566,19 @@ void Run::control() {
 
     tan_gamma[i] = tan_gamma_cmd;
   }
-  if (in_lanes) {
-    control_params.v_d_x_mps = v_d.x();
-    control_params.v_d_y_mps = v_d.y();
-    control_params.v_d_dot_x_mps2 = v_d_dot.x();
-    control_params.v_d_dot_y_mps2 = v_d_dot.y();
-    control_params.lead_distance_m = s_lead_ground;
-    control_params.inv_lead_ground_speed = inv_gs_lead;
-    control_params.leader_slope_fixed = leader_phase == Phase::approach || leader_phase == Phase::loiter;
-    control_params.leader_tan_gamma_cmd = tan_plan;
-  }
   if (observer) {
     for (int i = 0; i < n; ++i) {
       if (!airborne[i]) continue;
       StepSample smp;
       smp.t_s = t;
       smp.parafoil = i;
-      smp.state = &st[i];
+      const VehicleState vs = vehicle_state(i);
+      smp.state = &vs;
       smp.terrain_m = terrain_height_m(terrain, x[i].x(), x[i].y());
       smp.wind_mps = wind[i];
       smp.svv = field[i];
       smp.formation_error_m = i > 0 && leader_up ? (x[i] - x[0] - F.offsets_m[i]).norm() : 0.0;
-      smp.bank_rad = bank_from_turn_rate_rad(st[i].turn_rate_rad_s, st[i].airspeed_mps);
+      smp.bank_rad = bank_from_turn_rate_rad(turn_rate[i], airspeed[i]);
       smp.phase = leader_up ? leader_phase : Phase::solo;
       observer->on_step(smp);
     }
@@ -722,48 +586,20 @@ void Run::control() {
 }
 
 void Run::actuate() {
-  // ---- actuate: command pipeline, rate limits, air velocity (SIMD lanes) --
-  if (formation_in_lanes) {
-    kernels.control_actuate(control_io, control_params, act[0], dt);  // the control, then this stage
-  } else if (actuate_in_place) {
-    kernels.actuate_from(act[0], act_src, dt);
-  } else {
-    copy_actuation_inputs();
-    for (lanes::ActuateBlock& b : act) kernels.actuate(b, dt);
-  }
-  if (state_in_block && !observer) return;  // st and va are for the observer then
+  // ---- actuate: command pipeline, rate limits, air velocity (lanes) ------
+  const std::size_t np = static_cast<std::size_t>(lanes::padded(n));
+  double* in_col = act_in.data();
   for (int i = 0; i < n; ++i) {
     if (!airborne[i]) continue;
-    const lanes::ActuateBlock& b = act[i / lanes::kWidth];
-    const int l = i % lanes::kWidth;
-    st[i].heading_rad = b.heading_rad[l];
-    st[i].gamma_rad = b.gamma_rad[l];
-    st[i].airspeed_mps = b.airspeed_mps[l];
-    st[i].turn_rate_rad_s = b.turn_rate_rad_s[l];
-    va[i] = Vec3(b.va_x_mps[l], b.va_y_mps[l], b.va_z_mps[l]);
-    va_h[i] = b.va_h_mps[l];
+    in_col[i] = v[i].x();
+    in_col[np + i] = v[i].y();
+    in_col[2 * np + i] = u[i].x();
+    in_col[3 * np + i] = u[i].y();
+    in_col[4 * np + i] = wind_est[i].x();
+    in_col[5 * np + i] = wind_est[i].y();
+    in_col[6 * np + i] = tan_gamma[i];
   }
-}
-
-void Run::copy_actuation_inputs() {
-  for (int i = 0; i < n; ++i) {
-    lanes::ActuateBlock& b = act[i / lanes::kWidth];
-    const int l = i % lanes::kWidth;
-    b.active[l] = airborne[i] ? -1 : 0;
-    if (!airborne[i]) continue;
-    b.v_x_mps[l] = v[i].x();
-    b.v_y_mps[l] = v[i].y();
-    b.u_x_mps2[l] = u[i].x();
-    b.u_y_mps2[l] = u[i].y();
-    b.wind_est_x_mps[l] = wind_est[i].x();
-    b.wind_est_y_mps[l] = wind_est[i].y();
-    b.tan_gamma_cmd[l] = tan_gamma[i];
-    // The lanes still hold these from the last step; copying them in again
-    // measured 5 % faster per run than leaving them (A/B, clean builds).
-    b.heading_rad[l] = st[i].heading_rad;
-    b.gamma_rad[l] = st[i].gamma_rad;
-    b.airspeed_mps[l] = st[i].airspeed_mps;
-  }
+  kernels.actuate(act_io, dt);
 }
 
 void Run::integrate() {
@@ -786,14 +622,14 @@ void Run::integrate() {
   // ---- integrate (Eq. 1) and detect touchdown ----------------------------
   for (int i = 0; i < n; ++i) {
     if (!airborne[i]) continue;
-    const Vec3 p_old = st[i].p_m;
-    st[i].p_m += (va_of(i) + Vec3(wind[i].x(), wind[i].y(), 0.0)) * dt;  // Eq. 1
+    const Vec3 p_old = pos[i];
+    pos[i] += (va_of(i) + Vec3(wind[i].x(), wind[i].y(), 0.0)) * dt;  // Eq. 1
     if (!finite_state(i)) {
       r.parafoil_status[i] = RunStatus::numerical_failure;
       failed = true;
       continue;
     }
-    const Vec3& p = st[i].p_m;
+    const Vec3& p = pos[i];
     // Skip the terrain when it cannot matter: with the terrain's upper bound
     // below the parafoil there is no touchdown, and with it also below the
     // strike height or further below than the smallest clearance so far, no
@@ -829,10 +665,10 @@ void Run::integrate() {
     const double f = c0 > c1 ? std::clamp(c0 / (c0 - c1), 0.0, 1.0) : 1.0;
     const Vec3 td = p_old + f * (p - p_old);
     const double h_td = terrain_height_m(terrain, td.x(), td.y());
-    st[i].p_m = Vec3(td.x(), td.y(), h_td);
+    pos[i] = Vec3(td.x(), td.y(), h_td);
     airborne[i] = 0;
     --n_airborne;
-    r.touchdown_m[i] = st[i].p_m;
+    r.touchdown_m[i] = pos[i];
     r.touchdown_time_s[i] = t + f * dt;
     r.landing_error_m[i] = (td.head<2>() - aim[i]).norm();
     r.parafoil_status[i] = h_td - h0 > terrain.strike_height_m ? RunStatus::terrain_strike : RunStatus::landed;
@@ -841,7 +677,7 @@ void Run::integrate() {
       int cnt = 0;
       for (int j = 1; j < n; ++j) {
         if (!airborne[j]) continue;
-        sq += (st[j].p_m.head<2>() - td.head<2>() - F.offsets_m[j]).squaredNorm();
+        sq += (pos[j].head<2>() - td.head<2>() - F.offsets_m[j]).squaredNorm();
         ++cnt;
       }
       r.final_formation_error_m = cnt > 0 ? std::sqrt(sq / cnt) : 0.0;
@@ -851,12 +687,13 @@ void Run::integrate() {
       StepSample smp;
       smp.t_s = r.touchdown_time_s[i];
       smp.parafoil = i;
-      smp.state = &st[i];
+      const VehicleState vs = vehicle_state(i);
+      smp.state = &vs;
       smp.terrain_m = h_td;
       smp.wind_mps = wind[i];
       smp.svv = field[i];
       smp.formation_error_m = i == 0 ? 0.0 : (td.head<2>() - x[0] - F.offsets_m[i]).norm();
-      smp.bank_rad = bank_from_turn_rate_rad(st[i].turn_rate_rad_s, st[i].airspeed_mps);
+      smp.bank_rad = bank_from_turn_rate_rad(turn_rate[i], airspeed[i]);
       smp.phase = Phase::landed;
       smp.touchdown = true;
       observer->on_step(smp);
@@ -864,20 +701,80 @@ void Run::integrate() {
   }
 
   // ---- separation events on the new positions ----------------------------
-  if (events_in_lanes) {
-    kernels.events(events_io);
-    if (events_io.min_sq_m2 < min_separation_sq) {
-      min_separation_sq = events_io.min_sq_m2;
-      r.min_separation_m = std::sqrt(events_io.min_sq_m2);
-      r.min_separation_pair = pair_of[events_io.min_pair];
-      r.min_separation_time_s = t + dt;
-    }
-    r.collision_events += events_io.new_collisions;
-    r.near_miss_events += events_io.new_near_misses;
-  } else {
-    scalar_events();
-  }
+  events();
   ++k;
+}
+
+void Run::near_pairs(const double* px, const double* py, double reach_m, std::vector<std::int64_t>& out) {
+  out.clear();
+  const bool sweep = n > kAllPairsUpTo && reach_m < std::numeric_limits<double>::max();
+  if (!sweep) {  // every airborne pair
+    for (int i = 0; i < n; ++i) {
+      if (!airborne[i]) continue;
+      for (int j = i + 1; j < n; ++j)
+        if (airborne[j]) out.push_back(static_cast<std::int64_t>(i) * n + j);
+    }
+    return;
+  }
+  // Sort and sweep along x: a pair further apart than the reach on x or on y
+  // is further apart than the reach.
+  by_x.clear();
+  for (int i = 0; i < n; ++i)
+    if (airborne[i]) by_x.push_back(i);
+  std::sort(by_x.begin(), by_x.end(), [px](int a, int b) { return px[a] < px[b] || (px[a] == px[b] && a < b); });
+  const std::size_t m = by_x.size();
+  for (std::size_t a = 0; a < m; ++a) {
+    const int i = by_x[a];
+    for (std::size_t b = a + 1; b < m && px[by_x[b]] - px[i] <= reach_m; ++b) {
+      const int j = by_x[b];
+      if (std::fabs(py[j] - py[i]) > reach_m) continue;
+      out.push_back(i < j ? static_cast<std::int64_t>(i) * n + j : static_cast<std::int64_t>(j) * n + i);
+    }
+  }
+  std::sort(out.begin(), out.end());  // (i, j) in order: the sums and the first pair at a minimum depend on it
+}
+
+void Run::list_pairs() {
+  // Two parafoils are in reach of each other's push when within the cut-off
+  // plus their closing speed times the look-ahead; the closing speed is at
+  // most twice the largest deviation from the mean velocity. A pair out of
+  // reach contributes nothing (lanes::PairIo), so leaving it out changes no
+  // bit; the margin keeps a pair the push's own test would keep.
+  double reach_m = std::numeric_limits<double>::max();
+  if (n > kAllPairsUpTo) {
+    double mx = 0.0, my = 0.0, mz = 0.0;
+    int up = 0;
+    for (int i = 0; i < n; ++i) {
+      if (!airborne[i]) continue;
+      mx += pair_v[i];
+      my += pair_v[n + i];
+      mz += pair_v[2 * n + i];
+      ++up;
+    }
+    if (up > 0) {
+      mx /= up;
+      my /= up;
+      mz /= up;
+    }
+    double dev_sq = 0.0;
+    for (int i = 0; i < n; ++i) {
+      if (!airborne[i]) continue;
+      const double ex = pair_v[i] - mx, ey = pair_v[n + i] - my, ez = pair_v[2 * n + i] - mz;
+      dev_sq = std::max(dev_sq, ex * ex + ey * ey + ez * ez);
+    }
+    const double reach = F.repulsion_cutoff_m + 2.0 * std::sqrt(dev_sq) * F.separation_lookahead_s;
+    if (std::isfinite(reach)) reach_m = reach * (1.0 + 1e-6) + 1e-3;
+  }
+  near_pairs(pair_p.data(), pair_p.data() + n, reach_m, pair_keys);
+  pair_first.clear();
+  pair_second.clear();
+  for (std::int64_t key : pair_keys) {
+    pair_first.push_back(static_cast<std::int32_t>(key / n));
+    pair_second.push_back(static_cast<std::int32_t>(key % n));
+  }
+  pair_io.n_pairs = static_cast<int>(pair_first.size());
+  pair_io.first = pair_first.data();
+  pair_io.second = pair_second.data();
 }
 
 /// Sets parafoil i's hold-off for a margin found at (x, y): of a few reaches,
@@ -897,25 +794,49 @@ void Run::hold_terrain_off(int i, double x_m, double y_m, double margin_m) {
   terrain_skip_m[i] = margin_m;
 }
 
-void Run::scalar_events() {
-  for (int i = 0; i < n; ++i) {
-    if (!airborne[i]) continue;
-    for (int j = i + 1; j < n; ++j) {
-      if (!airborne[j]) continue;
-      const double d2 = (st[i].p_m - st[j].p_m).squaredNorm();
-      if (d2 < min_separation_sq) {
-        min_separation_sq = d2;
-        r.min_separation_m = std::sqrt(d2);
-        r.min_separation_pair = {i, j};
-        r.min_separation_time_s = t + dt;
-      }
-      const std::size_t ij = static_cast<std::size_t>(i) * n + j;
-      const bool coll = d2 < collision_sq, near = d2 < near_miss_sq;
-      if (coll && !in_collision[ij]) ++r.collision_events;
-      if (near && !in_near[ij]) ++r.near_miss_events;
-      in_collision[ij] = coll;
-      in_near[ij] = near;
+void Run::events() {
+  // Only pairs that can set a new minimum or be within the near-miss (and so
+  // the collision) distance, and pairs flagged at their last step so that the
+  // flag is cleared: the rest change nothing. The margin covers rounding.
+  const double level_sq = std::max({min_separation_sq, near_miss_sq, collision_sq});
+  const double reach_m = std::isfinite(level_sq) ? std::sqrt(level_sq) * (1.0 + 1e-6) + 1e-3
+                                                 : std::numeric_limits<double>::max();
+  if (n > kAllPairsUpTo) {
+    for (int i = 0; i < n; ++i) {
+      event_x[i] = pos[i].x();
+      event_y[i] = pos[i].y();
     }
+  }
+  near_pairs(event_x.data(), event_y.data(), reach_m, event_keys);
+  if (n > kAllPairsUpTo && !flagged.empty()) {
+    std::size_t keep = 0;
+    for (std::int64_t key : flagged) {
+      const int i = static_cast<int>(key / n), j = static_cast<int>(key % n);
+      if (!in_collision[key] && !in_near[key]) continue;  // cleared at its last step
+      if (!airborne[i] || !airborne[j]) continue;  // a landed pair keeps its flags, as it is never looked at again
+      event_keys.push_back(key);
+      flagged[keep++] = key;
+    }
+    flagged.resize(keep);
+    std::sort(event_keys.begin(), event_keys.end());
+    event_keys.erase(std::unique(event_keys.begin(), event_keys.end()), event_keys.end());
+  }
+  for (std::int64_t key : event_keys) {
+    const int i = static_cast<int>(key / n), j = static_cast<int>(key % n);
+    const double d2 = (pos[i] - pos[j]).squaredNorm();
+    if (d2 < min_separation_sq) {
+      min_separation_sq = d2;
+      r.min_separation_m = std::sqrt(d2);
+      r.min_separation_pair = {i, j};
+      r.min_separation_time_s = t + dt;
+    }
+    const std::size_t ij = static_cast<std::size_t>(key);
+    const bool coll = d2 < collision_sq, near = d2 < near_miss_sq;
+    if (coll && !in_collision[ij]) ++r.collision_events;
+    if (near && !in_near[ij]) ++r.near_miss_events;
+    if ((coll || near) && !in_collision[ij] && !in_near[ij] && n > kAllPairsUpTo) flagged.push_back(key);
+    in_collision[ij] = coll;
+    in_near[ij] = near;
   }
 }
 
@@ -931,8 +852,7 @@ RunResult Run::finish() {
   r.formation_rms_error_m = formation_count > 0 ? std::sqrt(formation_sq_sum / static_cast<double>(formation_count)) : 0.0;
   // tan(bank) = V φ̇ / g is monotonic in V|φ̇|: the lanes keep its maximum, atan is taken once.
   double max_turn_accel = 0.0;  // [m/s²]
-  for (const lanes::ActuateBlock& b : act)
-    for (double a : b.max_turn_accel_seen_mps2) max_turn_accel = std::max(max_turn_accel, a);
+  for (int i = 0; i < n; ++i) max_turn_accel = std::max(max_turn_accel, max_turn_accel_seen[i]);
   r.max_bank_deg = std::atan(max_turn_accel / kGravity_mps2) * 180.0 / kPi;
 
   r.status = RunStatus::landed;
@@ -951,8 +871,8 @@ RunResult Run::finish() {
 
 }  // namespace
 
-RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observer) {
-  Run run(sc, in, observer);
+RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observer, lanes::Isa isa) {
+  Run run(sc, in, observer, isa);
   while (run.begin_step()) {
     run.sense();
     run.guide();

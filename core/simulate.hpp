@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "core/energy.hpp"
+#include "core/lanes.hpp"
 #include "core/scenario.hpp"
 #include "core/svv.hpp"
 #include "core/vehicle.hpp"
@@ -67,10 +68,13 @@ class StepObserver {
   virtual void on_step(const StepSample& sample) = 0;
 };
 
-/// Simulates one run.
+/// Simulates one run, its vector stages on instruction set `isa` (or the
+/// widest this processor runs, if it cannot run `isa`): every set gives the
+/// same record.
 /// @pre scenario and inputs validated (sizes agree, parameters in range, graph reachable).
 /// A non-finite state ends the run as `numerical_failure`; a run not landed by
 /// time_limit_s ends as `timeout`. Never throws for numerical reasons.
-RunResult simulate(const Scenario& scenario, const RunInputs& inputs, StepObserver* observer = nullptr);
+RunResult simulate(const Scenario& scenario, const RunInputs& inputs, StepObserver* observer = nullptr,
+                   lanes::Isa isa = lanes::widest_isa());
 
 }  // namespace pfmc

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "core/fastmath.hpp"
+#include "core/stages.hpp"
 
 namespace pfmc {
 
@@ -27,21 +27,25 @@ VehicleLimits::VehicleLimits(const VehicleParams& vp)
       max_turn_accel_mps2(kGravity_mps2 * std::tan(vp.max_bank_rad)),
       inv_response_time_s(1.0 / std::max(vp.response_time_s, 1e-9)) {}
 
+namespace {
+
+// The scalar instantiation of core/stages.hpp's equations.
+stages::VehicleConsts<double> consts_of(const VehicleLimits& lim) {
+  const VehicleParams& vp = *lim.params;
+  return {lim.inv_response_time_s, lim.tan_gamma_steep,      lim.tan_gamma_shallow,
+          vp.min_airspeed_mps,     vp.max_airspeed_mps,      lim.max_turn_accel_mps2,
+          vp.max_turn_rate_rad_s,  vp.max_gamma_rate_rad_s,  vp.max_airspeed_rate_mps2};
+}
+
+}  // namespace
+
 VehicleCommand command_from_accel(const VehicleLimits& lim, const Vec2& v_ground_mps, const Vec2& u_mps2,
                                   double dt_s, const Vec2& wind_est_mps, double tan_gamma_cmd,
                                   double current_heading_rad) {
-  const VehicleParams& vp = *lim.params;
-  const Vec2 v_plus = v_ground_mps + u_mps2 * dt_s;
-  const Vec2 a_plus = v_plus - wind_est_mps;
-  const double a_h2 = a_plus.squaredNorm();
-  VehicleCommand c;
-  // A zero air-velocity command has no direction: hold the heading.
-  c.heading_rad = a_h2 > 1e-18 ? fm::atan2(a_plus.y(), a_plus.x()) : current_heading_rad;
-  const double slope = std::clamp(tan_gamma_cmd, lim.tan_gamma_steep, lim.tan_gamma_shallow);
-  c.gamma_rad = fm::atan(slope);
-  // |a⁺| with a⁺_z = |a⁺_xy| tan γ, under one root.
-  c.airspeed_mps = std::clamp(std::sqrt(a_h2 * (1.0 + slope * slope)), vp.min_airspeed_mps, vp.max_airspeed_mps);
-  return c;
+  const stages::Command<double> c =
+      stages::command_from_accel(consts_of(lim), v_ground_mps.x(), v_ground_mps.y(), u_mps2.x(), u_mps2.y(), dt_s,
+                                 wind_est_mps.x(), wind_est_mps.y(), tan_gamma_cmd, current_heading_rad);
+  return {c.heading_rad, c.gamma_rad, c.airspeed_mps};
 }
 
 VehicleCommand command_from_accel(const VehicleParams& vp, const Vec2& v_ground_mps, const Vec2& u_mps2,
@@ -57,23 +61,12 @@ double turn_rate_limit_rad_s(const VehicleParams& vp, double airspeed_mps) {
 }
 
 void actuate(const VehicleLimits& lim, const VehicleCommand& cmd, double dt_s, VehicleState& s) {
-  const VehicleParams& vp = *lim.params;
-  // First-order response, capped by Eq. 7–8. With Δt ≥ τ the command is reached in one step.
-  // Written as rates so that the usual case (Δt < τ, turn-rate rather than bank limited)
-  // needs no division: the divider was the step loop's bottleneck.
-  const double lag = std::min(1.0, dt_s * lim.inv_response_time_s);
-  const double gain_per_s = lag < 1.0 ? lim.inv_response_time_s : 1.0 / dt_s;  // lag / Δt
-  const double v = std::max(s.airspeed_mps, 1e-3);
-  const double max_rate = lim.max_turn_accel_mps2 < vp.max_turn_rate_rad_s * v ? lim.max_turn_accel_mps2 / v
-                                                                              : vp.max_turn_rate_rad_s;
-  const double rate = std::clamp(wrap_angle_rad(cmd.heading_rad - s.heading_rad) * gain_per_s, -max_rate, max_rate);
-  s.heading_rad = wrap_angle_rad(s.heading_rad + rate * dt_s);
-  s.turn_rate_rad_s = rate;
-
-  const double gl = vp.max_gamma_rate_rad_s * dt_s;
-  s.gamma_rad += std::clamp((cmd.gamma_rad - s.gamma_rad) * lag, -gl, gl);
-  const double vl = vp.max_airspeed_rate_mps2 * dt_s;
-  s.airspeed_mps += std::clamp((cmd.airspeed_mps - s.airspeed_mps) * lag, -vl, vl);
+  stages::Attitude<double> a{s.heading_rad, s.gamma_rad, s.airspeed_mps, s.turn_rate_rad_s};
+  stages::actuate(consts_of(lim), stages::Command<double>{cmd.heading_rad, cmd.gamma_rad, cmd.airspeed_mps}, dt_s, a);
+  s.heading_rad = a.heading_rad;
+  s.gamma_rad = a.gamma_rad;
+  s.airspeed_mps = a.airspeed_mps;
+  s.turn_rate_rad_s = a.turn_rate_rad_s;
 }
 
 void actuate(const VehicleParams& vp, const VehicleCommand& cmd, double dt_s, VehicleState& s) {
@@ -81,11 +74,10 @@ void actuate(const VehicleParams& vp, const VehicleCommand& cmd, double dt_s, Ve
 }
 
 Vec3 air_velocity_mps(const VehicleState& s, double& horizontal_mps) {
-  double sg, cg, sh, ch;
-  fm::sincos(s.gamma_rad, sg, cg);
-  fm::sincos(s.heading_rad, sh, ch);
-  horizontal_mps = s.airspeed_mps * cg;
-  return Vec3(horizontal_mps * ch, horizontal_mps * sh, s.airspeed_mps * sg);
+  double x, y, z;
+  stages::air_velocity(stages::Attitude<double>{s.heading_rad, s.gamma_rad, s.airspeed_mps, s.turn_rate_rad_s}, x, y,
+                       z, horizontal_mps);
+  return Vec3(x, y, z);
 }
 
 Vec3 air_velocity_mps(const VehicleState& s) {

@@ -1,3 +1,4 @@
+#include <atomic>
 #include "montecarlo/campaign.hpp"
 
 #include <unistd.h>
@@ -179,11 +180,18 @@ json sampled_inputs(const Campaign& c, std::uint64_t run, std::size_t case_index
   return inputs_json(apply_draws(dr, sc, c.seed, run), dr);
 }
 
+namespace {
+std::atomic<lanes::Isa> g_step_isa{lanes::widest_isa()};
+}  // namespace
+
+void set_step_isa(lanes::Isa isa) { g_step_isa.store(isa); }
+lanes::Isa step_isa() { return g_step_isa.load(); }
+
 json simulate_record(const Campaign& c, std::uint64_t run, std::size_t case_index, StepObserver* observer) {
   const RunDraws dr = draw_run(c.dispersions, c.base, c.seed, run);
   const Scenario& sc = c.cases[case_index].scenario;
   const RunInputs in = apply_draws(dr, sc, c.seed, run);
-  const RunResult r = simulate(sc, in, observer);
+  const RunResult r = simulate(sc, in, observer, step_isa());
   json rec = record_json(r);
   rec["run"] = run;
   rec["case"] = c.cases[case_index].name;

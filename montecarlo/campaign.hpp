@@ -49,6 +49,12 @@ Campaign parse_campaign(const nlohmann::json& j, const std::string& file, const 
 std::string dispersion_hash(const Campaign& c);
 
 /// One simulated (run, case) pair as its runs.jsonl record.
+/// The instruction set every run of this process steps its vector stages on
+/// (core/lanes.hpp); set once by the command line (PFMC_SIMD) before any run.
+/// Records do not depend on it; it is there to check that they do not.
+void set_step_isa(lanes::Isa isa);
+lanes::Isa step_isa();
+
 nlohmann::json simulate_record(const Campaign& c, std::uint64_t run, std::size_t case_index,
                                StepObserver* observer = nullptr);
 

@@ -1,5 +1,21 @@
 include(GoogleTest)
 
+# The instruction sets this machine's processor reports, read at configure
+# time from /proc/cpuinfo (independently of the kernels' own check): the
+# lanes test fails if one of them did not run.
+set(PFMC_EXPECT_ISAS generic)
+if(EXISTS /proc/cpuinfo)
+  file(READ /proc/cpuinfo PFMC_CPUINFO)
+  if(PFMC_CPUINFO MATCHES "[ \t]avx2[ \n]")
+    string(APPEND PFMC_EXPECT_ISAS ",avx2")
+  endif()
+  if(PFMC_CPUINFO MATCHES "[ \t]avx512f[ \n]" AND PFMC_CPUINFO MATCHES "[ \t]avx512dq[ \n]"
+     AND PFMC_CPUINFO MATCHES "[ \t]avx512vl[ \n]" AND PFMC_CPUINFO MATCHES "[ \t]avx512bw[ \n]")
+    string(APPEND PFMC_EXPECT_ISAS ",avx512")
+  endif()
+endif()
+message(STATUS "pfmc: instruction sets the lanes test expects: ${PFMC_EXPECT_ISAS}")
+
 # pfmc_test(name [LABELS l1 l2]) builds tests/name.cpp against every layer and
 # registers each TEST with CTest. Tests run from the source tree so that they
 # can read configs/ by relative path.
@@ -12,7 +28,8 @@ function(pfmc_test name)
     set(T_TIMEOUT 600)
   endif()
   gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-    PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT} DISCOVERY_TIMEOUT 60)
+    PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT} ENVIRONMENT "PFMC_EXPECT_ISAS=${PFMC_EXPECT_ISAS}"
+    DISCOVERY_TIMEOUT 60)
 endfunction()
 
 pfmc_test(test_terrain LABELS unit)
@@ -42,10 +59,10 @@ pfmc_test(test_stats LABELS unit)
 pfmc_test(test_compare LABELS statistics)
 add_dependencies(test_compare pfmc)
 
-# The AVX2 and AVX-512 kernel objects define nothing global but their kernel
-# table: no inline function, template or static constructor compiled for a
-# wider instruction set can be picked by the linker for baseline code.
-foreach(isa avx2 avx512)
+# Each kernel object defines nothing global but its kernel table: no inline
+# function, template or static constructor compiled for a wider instruction
+# set can be picked by the linker for baseline code.
+foreach(isa generic avx2 avx512)
   add_test(NAME lanes.${isa}_object_exports_only_its_kernel_table
     COMMAND sh -c "out=$(nm -C --defined-only \"$1\" | awk '$2 ~ /[A-Z]/') && echo \"$out\" && test \"$(echo \"$out\" | wc -l)\" -eq 1 && echo \"$out\" | grep -q ' pfmc::lanes::${isa}::kKernels$'" sh $<TARGET_OBJECTS:pfmc_lanes_${isa}>
     COMMAND_EXPAND_LISTS)

@@ -8,6 +8,7 @@
 // scripts/update-golden.sh and commits both in the same commit.
 #include <cstdlib>
 #include <fstream>
+#include <iostream>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -20,6 +21,14 @@
 namespace {
 
 using nlohmann::json;
+
+// The instruction set asked for, as the command line takes it.
+const bool kIsaSet = [] {
+  pfmc::lanes::Isa isa;
+  if (const char* want = std::getenv("PFMC_SIMD"); want && pfmc::lanes::parse_isa(want, isa) && pfmc::lanes::kernels_for(isa))
+    pfmc::set_step_isa(isa);
+  return true;
+}();
 
 struct Golden {
   pfmc::Campaign campaign;
@@ -77,23 +86,21 @@ TEST(PaperReport, EveryRunThatDidNotLandReproducesBitForBit) {
 }
 
 TEST(PaperReport, RunsOnTheInstructionSetAskedFor) {
-  // The ctest variants set PFMC_SIMD; without it the widest set runs.
+  // The ctest variants set PFMC_SIMD (as the command line reads it); without
+  // it the widest set runs. A set this processor lacks is said so, not hidden.
+  const pfmc::lanes::Isa ran = pfmc::lanes::kernels(pfmc::step_isa()).isa;
   const char* want = std::getenv("PFMC_SIMD");
-  const pfmc::lanes::Kernels& k = pfmc::lanes::kernels();
   if (want == nullptr) {
-    for (pfmc::lanes::Isa isa : {pfmc::lanes::Isa::avx512, pfmc::lanes::Isa::avx2}) {
-      if (pfmc::lanes::kernels_for(isa)) {
-        EXPECT_EQ(k.isa, isa);
-        break;
-      }
-    }
+    EXPECT_EQ(ran, pfmc::lanes::widest_isa());
     return;
   }
-  bool runnable = false;
-  for (pfmc::lanes::Isa isa : {pfmc::lanes::Isa::generic, pfmc::lanes::Isa::avx2, pfmc::lanes::Isa::avx512}) {
-    if (std::string(pfmc::lanes::isa_name(isa)) == want) runnable = pfmc::lanes::kernels_for(isa) != nullptr;
+  pfmc::lanes::Isa asked{};
+  ASSERT_TRUE(pfmc::lanes::parse_isa(want, asked)) << want;
+  if (pfmc::lanes::kernels_for(asked) == nullptr) {
+    std::cout << "NOTE: this processor cannot run " << want << "; the golden runs ran on "
+              << pfmc::lanes::isa_name(ran) << "\n";
+    EXPECT_EQ(ran, pfmc::lanes::widest_isa());
+    return;
   }
-  if (runnable) {
-    EXPECT_STREQ(pfmc::lanes::isa_name(k.isa), want);
-  }
+  EXPECT_EQ(ran, asked);
 }
