@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <vector>
 
+#include "bench/column_formation.hpp"
 #include "core/lanes.hpp"
 #include "core/vehicle.hpp"
 #include "core/simulate.hpp"
@@ -47,6 +48,13 @@ void BM_PaperRunDrydenSevere(benchmark::State& state) {
   pfmc::Scenario sc = paper("strong");
   sc.gusts.model = pfmc::GustModelKind::dryden;
   run(state, sc);
+}
+
+/// Strong-gust runs of a 4-column formation of state.range(0) parafoils, 60 m
+/// apart (issue 11's formation-size figures: the cost per parafoil-step at
+/// 48 should be at most 1.5 times that at 6).
+void BM_FormationSize(benchmark::State& state) {
+  run(state, pfmc::bench::column_formation(paper("strong"), static_cast<int>(state.range(0)), 4, 60.0));
 }
 
 /// The strong-gust paper run on each instruction set.
@@ -161,5 +169,6 @@ BENCHMARK(BM_PairsKernel)->DenseRange(0, 2);
 BENCHMARK(BM_PaperRunStrongGusts)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PaperRunNoGusts)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PaperRunDrydenSevere)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FormationSize)->Arg(6)->Arg(12)->Arg(24)->Arg(48)->Arg(100)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PaperRunStrongGustsOn)->DenseRange(0, 2)->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();

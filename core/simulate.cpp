@@ -54,7 +54,7 @@ double ground_speed_along(const Vec2& d, double va_mps, const Vec2& w_mps) {
 /// is allocated by the constructor.
 class Run {
  public:
-  Run(const Scenario& sc, const RunInputs& in, StepObserver* observer, lanes::Isa isa);
+  Run(const Scenario& sc, const RunInputs& in, StepObserver* observer, lanes::Isa isa, PairSearch search);
   Run(const Run&) = delete;
   Run& operator=(const Run&) = delete;
 
@@ -77,6 +77,7 @@ class Run {
   void near_pairs(const double* px, const double* py, double reach_m, std::vector<std::int64_t>& out);
   /// Formations up to this size look at every pair: a sort costs more than it saves.
   static constexpr int kAllPairsUpTo = 12;
+  const int all_pairs_up_to;  // kAllPairsUpTo, or every formation for PairSearch::all
   void hold_terrain_off(int i, double x_m, double y_m, double margin_m);
   Vec3 va_of(int i) const { return Vec3(va_x[i], va_y[i], va_z[i]); }
   bool finite_state(int i) const {
@@ -184,8 +185,9 @@ class Run {
   Vec2 v_d = Vec2::Zero(), v_d_dot = Vec2::Zero();
 };
 
-Run::Run(const Scenario& sc_, const RunInputs& in_, StepObserver* observer_, lanes::Isa isa)
-    : sc(sc_),
+Run::Run(const Scenario& sc_, const RunInputs& in_, StepObserver* observer_, lanes::Isa isa, PairSearch search)
+    : all_pairs_up_to(search == PairSearch::all ? std::numeric_limits<int>::max() : kAllPairsUpTo),
+      sc(sc_),
       in(in_),
       observer(observer_),
       n(sc.n_parafoils),
@@ -707,7 +709,7 @@ void Run::integrate() {
 
 void Run::near_pairs(const double* px, const double* py, double reach_m, std::vector<std::int64_t>& out) {
   out.clear();
-  const bool sweep = n > kAllPairsUpTo && reach_m < std::numeric_limits<double>::max();
+  const bool sweep = n > all_pairs_up_to && reach_m < std::numeric_limits<double>::max();
   if (!sweep) {  // every airborne pair
     for (int i = 0; i < n; ++i) {
       if (!airborne[i]) continue;
@@ -741,7 +743,7 @@ void Run::list_pairs() {
   // reach contributes nothing (lanes::PairIo), so leaving it out changes no
   // bit; the margin keeps a pair the push's own test would keep.
   double reach_m = std::numeric_limits<double>::max();
-  if (n > kAllPairsUpTo) {
+  if (n > all_pairs_up_to) {
     double mx = 0.0, my = 0.0, mz = 0.0;
     int up = 0;
     for (int i = 0; i < n; ++i) {
@@ -801,14 +803,14 @@ void Run::events() {
   const double level_sq = std::max({min_separation_sq, near_miss_sq, collision_sq});
   const double reach_m = std::isfinite(level_sq) ? std::sqrt(level_sq) * (1.0 + 1e-6) + 1e-3
                                                  : std::numeric_limits<double>::max();
-  if (n > kAllPairsUpTo) {
+  if (n > all_pairs_up_to) {
     for (int i = 0; i < n; ++i) {
       event_x[i] = pos[i].x();
       event_y[i] = pos[i].y();
     }
   }
   near_pairs(event_x.data(), event_y.data(), reach_m, event_keys);
-  if (n > kAllPairsUpTo && !flagged.empty()) {
+  if (n > all_pairs_up_to && !flagged.empty()) {
     std::size_t keep = 0;
     for (std::int64_t key : flagged) {
       const int i = static_cast<int>(key / n), j = static_cast<int>(key % n);
@@ -834,7 +836,7 @@ void Run::events() {
     const bool coll = d2 < collision_sq, near = d2 < near_miss_sq;
     if (coll && !in_collision[ij]) ++r.collision_events;
     if (near && !in_near[ij]) ++r.near_miss_events;
-    if ((coll || near) && !in_collision[ij] && !in_near[ij] && n > kAllPairsUpTo) flagged.push_back(key);
+    if ((coll || near) && !in_collision[ij] && !in_near[ij] && n > all_pairs_up_to) flagged.push_back(key);
     in_collision[ij] = coll;
     in_near[ij] = near;
   }
@@ -871,8 +873,8 @@ RunResult Run::finish() {
 
 }  // namespace
 
-RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observer, lanes::Isa isa) {
-  Run run(sc, in, observer, isa);
+RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observer, lanes::Isa isa, PairSearch pairs) {
+  Run run(sc, in, observer, isa, pairs);
   while (run.begin_step()) {
     run.sense();
     run.guide();

@@ -68,13 +68,19 @@ class StepObserver {
   virtual void on_step(const StepSample& sample) = 0;
 };
 
+/// Which pairs the separation stage and the separation events look at.
+enum class PairSearch : std::uint8_t {
+  near,  ///< formations over 12: only pairs that can interact this step (the default)
+  all,   ///< every airborne pair every step: the reference `near` is tested against
+};
+
 /// Simulates one run, its vector stages on instruction set `isa` (or the
-/// widest this processor runs, if it cannot run `isa`): every set gives the
-/// same record.
+/// widest this processor runs, if it cannot run `isa`). Every set, and either
+/// pair search, gives the same record.
 /// @pre scenario and inputs validated (sizes agree, parameters in range, graph reachable).
 /// A non-finite state ends the run as `numerical_failure`; a run not landed by
 /// time_limit_s ends as `timeout`. Never throws for numerical reasons.
 RunResult simulate(const Scenario& scenario, const RunInputs& inputs, StepObserver* observer = nullptr,
-                   lanes::Isa isa = lanes::widest_isa());
+                   lanes::Isa isa = lanes::widest_isa(), PairSearch pairs = PairSearch::near);
 
 }  // namespace pfmc
