@@ -55,11 +55,13 @@ PFMC_LANE_INLINE V kernel_cos(V r) {
   const V z = r * r;
   const V p = z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
   const V ar = lane::abs(r);
-  const V near = 1.0 - (0.5 * z - p);
-  const Bits hi = ((lane::as_bits(ar) >> 32) - (Bits{} + 0x00200000u)) << 32;
-  const V qx = select(ar > 0.78125, lane::splat<V>(0.28125), lane::from_bits(hi));
-  const V far = (1.0 - qx) - ((0.5 * z - qx) - p);
-  return select(ar < 0.3, near, far);
+  return lane::choose(
+      ar < 0.3, [&] { return V(1.0 - (0.5 * z - p)); },
+      [&] {
+        const Bits hi = ((lane::as_bits(ar) >> 32) - (Bits{} + 0x00200000u)) << 32;
+        const V qx = select(ar > 0.78125, lane::splat<V>(0.28125), lane::from_bits(hi));
+        return V((1.0 - qx) - ((0.5 * z - qx) - p));
+      });
 }
 
 }  // namespace detail
@@ -74,7 +76,7 @@ PFMC_LANE_INLINE void sincos(V x, V& s, V& c) {
   const auto small = ax <= kPio4;  // every flight-path angle: no reduction
   Bits kbits;
   const V kd = lane::trunc_small(x * kInvPio2 + select(x < 0.0, lane::splat<V>(-0.5), lane::splat<V>(0.5)), kbits);
-  const V r = select(small, x, ((x - kd * kPio2_1) - kd * kPio2_2) - kd * kPio2_3);
+  const V r = lane::choose(small, [&] { return x; }, [&] { return V(((x - kd * kPio2_1) - kd * kPio2_2) - kd * kPio2_3); });
   const Bits q = select(small, Bits{}, kbits & (Bits{} + 3));  // the quadrant
   const V sr = detail::kernel_sin(r), cr = detail::kernel_cos(r);
   const auto swap = (q & (Bits{} + 1)) != Bits{};
@@ -109,7 +111,9 @@ PFMC_LANE_INLINE V atan(V x) {
   const V t0 = lane::abs(x);
   const auto big = t0 > kT3P8;
   const auto mid = (!big) & (t0 > 0.66);
-  const V t = select(big, -1.0 / t0, select(mid, (t0 - 1.0) / (t0 + 1.0), t0));
+  const V t = lane::choose(
+      big, [&] { return V(-1.0 / t0); },
+      [&] { return lane::choose(mid, [&] { return V((t0 - 1.0) / (t0 + 1.0)); }, [&] { return t0; }); });
   const V base = select(big, lane::splat<V>(kPio2), select(mid, lane::splat<V>(kPio4), V{}));
   const V extra = select(big, lane::splat<V>(kMoreBits), select(mid, lane::splat<V>(0.5 * kMoreBits), V{}));
   const V z = t * t;

@@ -20,6 +20,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <type_traits>
 
 #if defined(__AVX2__) || defined(__AVX512F__)
 #include <immintrin.h>
@@ -177,6 +178,18 @@ PFMC_LANE_INLINE V clamp(V v, V lo, V hi) {
 template <class V>
 PFMC_LANE_INLINE bool any(V m) {
   return mask_bits(m) != 0;
+}
+
+/// select(m, a(), b()), with only the chosen side computed where the number
+/// is a double: the same operations either way, without the scalar code
+/// paying for the side it does not take.
+template <class M, class FA, class FB>
+PFMC_LANE_INLINE auto choose(M m, FA&& a, FB&& b) {
+  if constexpr (std::is_arithmetic_v<M>) {
+    return m ? a() : b();
+  } else {
+    return select(m, a(), b());
+  }
 }
 
 /// Calls f(l) for each set bit l, lowest first.
