@@ -1,4 +1,4 @@
-// The pfmc command-line program (DESIGN §12). Exit codes: 0 success, 1 a
+// The pfmc command-line program (README.md, Commands). Exit codes: 0 success, 1 a
 // failure at run time, 2 bad input or usage, 3 a campaign over its failure
 // budget.
 #include <cstdio>
@@ -107,7 +107,7 @@ std::string utc_now() {
 
 void make_figures(const std::string& mode, const std::string& dir);
 
-/// Runs a campaign's runner with the exit-code policy of DESIGN §12 and
+/// Runs a campaign's runner with the exit-code policy of README.md, Commands and
 /// fills in what the report says about this execution. Returns an exit code.
 int run_runner(const pfmc::Campaign& c, const std::string& out, const pfmc::RunnerOptions& opt, pfmc::RunnerResult& res,
                pfmc::ExecutionInfo& ex) {

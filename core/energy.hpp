@@ -1,4 +1,4 @@
-// Energy management and the guidance phases (DESIGN §7). Only the leader
+// Energy management and the guidance phases (docs/model.md §8). Only the leader
 // plans; every follower flies the same plan translated by its landing offset,
 // so the formation lands as a pattern.
 #pragma once
@@ -50,7 +50,7 @@ EnergyPlan plan_energy_over_terrain(const EnergyParams& e, const VehicleParams& 
 /// loiter_upwind_m around the aim, the one whose circle (grown by
 /// pattern_extent_m, the formation's size) keeps the largest margin to every
 /// peak's widest obstacle contour; the upwind candidate wins whenever its
-/// margin is at least min_margin_m. DESIGN §7 leaves terrain out of energy
+/// margin is at least min_margin_m. The paper leaves terrain out of energy
 /// management; a loiter over a mountain would be a strike. Returns the centre.
 Vec2 terrain_clear_loiter_centre(const EnergyPlan& plan, const EnergyParams& e, const TerrainParams& terrain,
                                  double pattern_extent_m, double min_margin_m);

@@ -1,4 +1,4 @@
-// Seeded random streams (DESIGN §9). Every stream is an mt19937_64 seeded
+// Seeded random streams (docs/campaign.md §3). Every stream is an mt19937_64 seeded
 // through boost::random::seed_seq from (campaign seed, run index, stream tag,
 // sub-index), split into 32-bit words. No stream is global.
 #pragma once

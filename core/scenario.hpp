@@ -1,6 +1,6 @@
 // The plain structs that describe one simulated drop: the immutable scenario
 // (vehicles, gains, graph, guidance settings) and the per-run inputs (terrain,
-// release states, winds, seeds). Frames and units follow DESIGN §2: East-North-Up,
+// release states, winds, seeds). Frames and units follow docs/model.md §1: East-North-Up,
 // SI units, heading measured from +x toward +y, flight-path angle positive up.
 // Names carry their unit: _m, _s, _mps, _mps2, _rad, _rad_s, _deg.
 #pragma once
@@ -16,7 +16,7 @@ namespace pfmc {
 using Vec2 = Eigen::Vector2d;
 using Vec3 = Eigen::Vector3d;
 
-/// Performance and limits of one parafoil (DESIGN §3). Defaults describe a
+/// Performance and limits of one parafoil (docs/model.md §2). Defaults describe a
 /// medium autonomous cargo parafoil; docs/model.md lists the source of each.
 struct VehicleParams {
   double trim_airspeed_mps = 12.0;        ///< airspeed flown when nothing asks otherwise
@@ -73,7 +73,7 @@ enum class WindEstimate { truth, mean, lowpass };
 enum class ShearModel { none, log };
 
 /// Gust settings. Intensity is one scale factor on a unit-intensity process so
-/// that the same noise at two levels differs only in scale (DESIGN §8).
+/// that the same noise at two levels differs only in scale (docs/model.md §9).
 struct GustParams {
   GustModelKind model = GustModelKind::none;
   GustField field = GustField::shared;
@@ -122,7 +122,7 @@ struct Edge {
 };
 
 /// Consensus formation control (Eq. 18–23) and the limits and priorities pfmc
-/// puts on it (DESIGN §6; docs/model.md explains each).
+/// puts on it (docs/model.md §6; docs/model.md explains each).
 struct FormationParams {
   std::vector<Edge> edges;
   std::vector<Vec2> offsets_m;              ///< h_i from the leader (world frame); [0] = 0
@@ -142,7 +142,7 @@ struct FormationParams {
   double avoidance_lookahead_s = 8.0;       ///< avoidance has full priority when a contour is this close in time
 };
 
-/// Leader energy management (DESIGN §7).
+/// Leader energy management (docs/model.md §8).
 struct EnergyParams {
   EnergyMode mode = EnergyMode::loiter_final;
   double planning_glide_ratio = 2.2;        ///< air-relative glide flown before the final plan
@@ -179,7 +179,7 @@ struct Scenario {
   double formation_error_bound_m = 50.0;    ///< "formed" means RMS slot error below this
 };
 
-/// A named random stream (DESIGN §9).
+/// A named random stream (docs/campaign.md §3).
 enum class StreamTag : std::uint32_t {
   terrain = 1, initial_state = 2, vehicle = 3, mean_wind = 4, gusts = 5, sensors = 6
 };

@@ -1,5 +1,5 @@
 // One run: a pure function of (Scenario, RunInputs) that returns the run
-// record of DESIGN §10. The step is sense → guide → control → actuate →
+// record of docs/model.md §10. The step is sense → guide → control → actuate →
 // integrate → detect events.
 //
 // Thread safety: simulate() touches nothing but its arguments and locals, so
@@ -24,7 +24,7 @@ const char* status_name(RunStatus s);
 
 inline constexpr double kUnset = std::numeric_limits<double>::quiet_NaN();
 
-/// The run record (DESIGN §10). Fields start as sentinels (NaN, −1) so that a
+/// The run record (docs/model.md §10). Fields start as sentinels (NaN, −1) so that a
 /// field nobody filled is visible.
 struct RunResult {
   RunStatus status = RunStatus::numerical_failure;

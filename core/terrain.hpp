@@ -1,5 +1,5 @@
 // Gaussian-peak terrain (Eq. 9) and the altitude-dependent obstacles it makes
-// for the SVV (DESIGN §4).
+// for the SVV (docs/model.md §4).
 #pragma once
 
 #include <vector>

@@ -1,6 +1,6 @@
 // Point-mass parafoil (Eq. 1), the command pipeline that turns the
 // controller's acceleration into heading, flight-path and airspeed commands,
-// and the rate limits of Eq. 7–8 (DESIGN §3).
+// and the rate limits of Eq. 7–8 (docs/model.md §2).
 #pragma once
 
 #include "core/scenario.hpp"
@@ -38,7 +38,7 @@ struct VehicleLimits {
   double inv_response_time_s;                  ///< 1/τ [1/s], so that actuate() multiplies
 };
 
-/// Steps 1–3 of DESIGN §3. v⁺ = v + u·T, a⁺ = v⁺ − ŵ (horizontal), with T
+/// Steps 1–3 of docs/model.md §2. v⁺ = v + u·T, a⁺ = v⁺ − ŵ (horizontal), with T
 /// the command horizon (pfmc passes the vehicle's response time τ, so that
 /// the lagged vehicle realises v̇ ≈ u, the double integrator of Eq. 3); the
 /// vertical channel is the glide-slope command `gamma_cmd_rad`, so

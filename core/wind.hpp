@@ -1,5 +1,5 @@
 // Wind: mean wind with optional log-law shear, plus `paper` or `dryden` gusts
-// (DESIGN §8). The gust noise comes from its own streams, drawn per time step
+// (docs/model.md §9). The gust noise comes from its own streams, drawn per time step
 // whatever the vehicles do, so that a run's noise is the same for every gain
 // setting and gust level.
 #pragma once
@@ -27,7 +27,7 @@ class MeanWindField {
   double inv_log_ref_;
 };
 
-/// MIL-F-8785C Dryden length scale and intensity at one height (DESIGN §8).
+/// MIL-F-8785C Dryden length scale and intensity at one height (docs/model.md §9).
 struct DrydenScales {
   double length_u_m = 0.0;   ///< L_u = L_v
   double sigma_u_mps = 0.0;  ///< σ_u = σ_v

@@ -1,5 +1,5 @@
 // Campaigns: a base scenario, named cases that patch it, dispersions, a run
-// count and a seed (DESIGN §9). The runner simulates every (run, case) pair,
+// count and a seed (docs/campaign.md §3). The runner simulates every (run, case) pair,
 // in parallel with oneTBB or serially, and streams one JSON line per pair to
 // runs.jsonl in run order, so a killed campaign resumes where it stopped.
 #pragma once

@@ -73,7 +73,7 @@ bool is_gust_level(const std::string& level) {
 void apply_gust_level(GustParams& g, const std::string& level) {
   // paper: the mean gust speeds of the paper's Fig. 13–14. dryden: MIL-F-8785C
   // light (W20 = 15 kt) and severe (W20 = 45 kt) at low altitude, σ ≈ 2 and
-  // 6 m/s above 2000 ft (DESIGN §8).
+  // 6 m/s above 2000 ft (docs/model.md §9).
   const bool strong = level == "strong";
   if (level == "none") {
     g.paper_mean_speed_mps = 0.0;

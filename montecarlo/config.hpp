@@ -42,7 +42,7 @@ Scenario parse_scenario(const nlohmann::json& j, const std::string& file);
 /// read_json_file + parse_scenario.
 Scenario load_scenario(const std::string& path);
 
-/// Gust presets (DESIGN §8): `none`, `mild`, `strong`. Sets the level of the
+/// Gust presets (docs/model.md §9): `none`, `mild`, `strong`. Sets the level of the
 /// scenario's gust model; explicit intensities in the file are overridden.
 void apply_gust_level(GustParams& g, const std::string& level);
 

@@ -1,4 +1,4 @@
-// What is random in a campaign and how (issue 3, DESIGN §9). Every run draws
+// What is random in a campaign and how (issue 3, docs/campaign.md §3). Every run draws
 // all of its dispersions up front, in a fixed order, from streams keyed by
 // (campaign seed, run, stream tag, sub-index); the case never enters a seed,
 // so run k of every case sees the same draws (common random numbers).

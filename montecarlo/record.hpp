@@ -1,4 +1,4 @@
-// The run record in JSON (DESIGN §10 key names) and the provenance object
+// The run record in JSON (docs/model.md §10 key names) and the provenance object
 // every JSON output carries.
 #pragma once
 
@@ -10,7 +10,7 @@
 
 namespace pfmc {
 
-/// The run record with the keys of DESIGN §10. NaN becomes null.
+/// The run record with the keys of docs/model.md §10. NaN becomes null.
 nlohmann::json record_json(const RunResult& r);
 
 /// Writes `text` to `path` through a temporary name in the same folder and a

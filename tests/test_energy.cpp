@@ -1,5 +1,5 @@
-// Energy management (DESIGN §7): the final turn point, the loiter vector
-// field and the glide-slope command. DESIGN §7 has no paper equation numbers;
+// Energy management (docs/model.md §8): the final turn point, the loiter vector
+// field and the glide-slope command. docs/model.md §8 has no paper equation numbers;
 // the tests carry the section, "Sec7".
 #include <gtest/gtest.h>
 

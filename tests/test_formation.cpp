@@ -1,5 +1,5 @@
 // Consensus formation control (Eq. 19–23) and the closed-loop stability
-// matrix of Eq. 24–31 (DESIGN §6). Every expected number is worked by hand in
+// matrix of Eq. 24–31 (docs/model.md §6). Every expected number is worked by hand in
 // the comment next to it.
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
-// Seeded random streams (DESIGN §9): mt19937_64 seeded through
+// Seeded random streams (docs/campaign.md §3): mt19937_64 seeded through
 // boost::random::seed_seq from the six 32-bit words (seed lo, seed hi, run lo,
-// run hi, tag, sub-index). DESIGN §9 has no paper equation numbers; the tests
+// run hi, tag, sub-index). docs/campaign.md §3 has no paper equation numbers; the tests
 // carry the section, "Sec9".
 #include <gtest/gtest.h>
 
@@ -72,7 +72,7 @@ TEST(Random, GoldenFirstDrawsPinBoost174_Sec9) {
   // taken from a run of this build, and independently reproduced by a from-scratch Python
   // implementation of the seed_seq::generate algorithm (624 words) feeding the MT19937-64
   // recurrence and tempering. A Boost upgrade that changes either breaks reproducibility across
-  // builds, which DESIGN §9 says the docs must warn about; this test makes the change visible.
+  // builds, which docs/campaign.md §3 warns about; this test makes the change visible.
   pfmc::Engine e = pfmc::make_engine(42, 7, StreamTag::gusts, 0);
   EXPECT_EQ(e(), 15011324673892984990ull);
   EXPECT_EQ(e(), 10277124219664570388ull);

@@ -137,7 +137,7 @@ TEST(RunStatus, ANonFiniteStateEndsTheRunAsNumericalFailure) {
 
 TEST(Homing, PureHomingOverfliesAndCirclesTheAim) {
   // The paper's homing has far more altitude than distance: the parafoil
-  // reaches the aim high and circles over it until touchdown (DESIGN §7).
+  // reaches the aim high and circles over it until touchdown (docs/model.md §8).
   const pfmc::Scenario sc = parse(glide_scenario(1000.0, 1500.0));
   Recorder rec;
   const pfmc::RunResult r = pfmc::simulate(sc, pfmc::nominal_inputs(sc, 1), &rec);

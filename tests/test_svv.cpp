@@ -1,4 +1,4 @@
-// Spatial-velocity-vector guidance (Eq. 10–17, 21; DESIGN §5). Paper values
+// Spatial-velocity-vector guidance (Eq. 10–17, 21; docs/model.md §5). Paper values
 // (Table 1): α = 0.02, β = 0.9, ΔR = 200 m, ε = 1, and pfmc's ω = 10 m/s.
 // Derived: ω_p = βω = 9 m/s, β/α = 45, L = ΔR/sqrt(β/α) = 200/6.708203932499369
 // = 29.814239699997195 m.

@@ -1,4 +1,4 @@
-// Terrain of Eq. 9 and the obstacles it makes for the SVV (DESIGN §4).
+// Terrain of Eq. 9 and the obstacles it makes for the SVV (docs/model.md §4).
 // Every expected number is worked out by hand in the comment next to it.
 #include <gtest/gtest.h>
 

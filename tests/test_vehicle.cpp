@@ -1,4 +1,4 @@
-// Point-mass parafoil (Eq. 1), the command pipeline of DESIGN §3 steps 1–3,
+// Point-mass parafoil (Eq. 1), the command pipeline of docs/model.md §2 steps 1–3,
 // the rate limits of Eq. 7–8 and the bank angle of Eq. 4. g = 9.80665 m/s².
 #include <gtest/gtest.h>
 
@@ -51,7 +51,7 @@ TEST(Vehicle, KinematicsDueNorthNoWind_Eq1) {
   EXPECT_NEAR(v.z(), -1.0, 1e-12);
 }
 
-// ------------------------------------------------ command pipeline (DESIGN §3 steps 1–3)
+// ------------------------------------------------ command pipeline (docs/model.md §2 steps 1–3)
 
 TEST(Vehicle, CommandFromAccelHandValue_Eq3) {
   const VehicleParams vp = defaults();

@@ -1,7 +1,7 @@
-// Wind (DESIGN §8): mean wind and log shear, MIL-F-8785C Dryden scales, and
+// Wind (docs/model.md §9): mean wind and log shear, MIL-F-8785C Dryden scales, and
 // the `paper` and `dryden` gust generators. 1 ft = 0.3048 m, 1 kt = 0.514444 m/s.
 //
-// DESIGN §8 has no paper equation numbers of its own, so the tests carry the
+// docs/model.md §9 has no paper equation numbers of its own, so the tests carry the
 // section ("Sec8"); those of the `paper` gust series also name the paper's
 // gust figure ("Fig13", Fig. 13–14).
 #include <gtest/gtest.h>
