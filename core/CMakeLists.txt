@@ -30,6 +30,7 @@ add_library(pfmc_core
   wind.cpp
   energy.cpp
   lanes.cpp
+  step.cpp
   simulate.cpp
   ${PFMC_LANES_OBJECTS}
 )

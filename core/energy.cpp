@@ -1,5 +1,6 @@
 #include "core/energy.hpp"
 #include "core/terrain.hpp"
+#include "core/svv.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -134,6 +135,62 @@ double plan_distance_to_go_m(const EnergyPlan& plan, Phase ph, const Vec2& p_m, 
     }
     case Phase::final_leg: return (p_m - plan.aim_m).norm();
     default: return 0.0;
+  }
+}
+
+Phase first_leader_phase(const EnergyParams& e) {
+  return e.mode == EnergyMode::homing ? Phase::homing : Phase::approach;
+}
+
+Phase next_leader_phase(const EnergyParams& e, const EnergyPlan& plan, Phase phase, const Vec2& x_m,
+                        const Vec2& v_mps, double height_above_aim_m) {
+  if (e.mode != EnergyMode::loiter_final) return phase;
+  const bool ccw = e.loiter_counterclockwise;
+  if (phase == Phase::approach || phase == Phase::loiter) {
+    const double loiter_reach_m = e.loiter_radius_m + 50.0;
+    if ((x_m - plan.loiter_centre_m).squaredNorm() < loiter_reach_m * loiter_reach_m) phase = Phase::loiter;
+    const double s_path = plan_distance_to_go_m(plan, Phase::downwind, x_m, ccw);
+    if (height_above_aim_m <= s_path / e.planning_glide_ratio) phase = Phase::downwind;
+  }
+  if (phase == Phase::downwind) {
+    const Vec2 rel = x_m - plan.turn_entry_m;
+    if (rel.squaredNorm() < plan.turn_radius_m * plan.turn_radius_m || rel.dot(-plan.final_dir) > 0.0)
+      phase = Phase::final_turn;
+  }
+  if (phase == Phase::final_turn) {
+    if ((x_m - plan.turn_centre_m).dot(plan.turn_side) < 0.0 && v_mps.dot(plan.final_dir) > 0.7 * v_mps.norm())
+      phase = Phase::final_leg;
+  }
+  return phase;
+}
+
+Vec2 phase_traction_mps(const SvvParams& svv, const EnergyParams& e, const EnergyPlan& plan, Phase phase,
+                        const Vec2& x_m, const Vec2& landing_offset_m, const Vec2& aim_m) {
+  switch (phase) {
+    case Phase::approach:
+    case Phase::loiter:
+      return svv.omega_mps * loiter_direction(x_m - landing_offset_m, plan.loiter_centre_m, e.loiter_radius_m,
+                                              e.loiter_counterclockwise);
+    case Phase::downwind: return traction_mps(svv, x_m, plan.turn_entry_m + landing_offset_m);
+    case Phase::final_turn:
+      return svv.omega_mps * loiter_direction(x_m - landing_offset_m, plan.turn_centre_m, plan.turn_radius_m,
+                                              e.loiter_counterclockwise);
+    default: return traction_mps(svv, x_m, aim_m);
+  }
+}
+
+double leader_distance_to_go_m(const EnergyParams& e, const EnergyPlan& plan, Phase phase, const Vec2& x_m,
+                               const Vec2& aim_m, double height_above_aim_m, double ground_speed_mps,
+                               double horizontal_airspeed_mps) {
+  switch (phase) {
+    case Phase::approach:
+    case Phase::loiter:
+      return std::max(height_above_aim_m, 0.0) * e.planning_glide_ratio * ground_speed_mps /
+             std::max(horizontal_airspeed_mps, 0.1);
+    case Phase::downwind:
+    case Phase::final_turn:
+    case Phase::final_leg: return plan_distance_to_go_m(plan, phase, x_m, e.loiter_counterclockwise);
+    default: return (x_m - aim_m).norm();
   }
 }
 

@@ -65,6 +65,33 @@ double plan_distance_to_go_m(const EnergyPlan& plan, Phase ph, const Vec2& p_m, 
 EnergyPlan plan_energy(const EnergyParams& e, const VehicleParams& leader, const Vec2& aim_m,
                        const Vec2& mean_wind_mps);
 
+/// The phase the leader starts in: homing, or approach under loiter_final.
+Phase first_leader_phase(const EnergyParams& e);
+
+/// The leader's phase machine under loiter_final (homing stays homing):
+/// approach or loiter → loiter within 50 m of the loiter circle's reach;
+/// → downwind once the height left is what the path left needs at the
+/// planning glide; → final_turn at the turn's entry (or past it); →
+/// final_leg past the turn centre on the final turn point's side, heading
+/// within 45° of final. Several transitions may happen in one call.
+/// x_m, v_mps: the leader's horizontal position and ground velocity.
+Phase next_leader_phase(const EnergyParams& e, const EnergyPlan& plan, Phase phase, const Vec2& x_m,
+                        const Vec2& v_mps, double height_above_aim_m);
+
+/// The traction velocity (Eq. 10–11, or a loiter field of strength ω) flown
+/// in `phase` by a parafoil at x_m whose pattern slot is landing_offset_m from
+/// the leader's and whose own aim is aim_m: the plan translated by its offset.
+Vec2 phase_traction_mps(const SvvParams& svv, const EnergyParams& e, const EnergyPlan& plan, Phase phase,
+                        const Vec2& x_m, const Vec2& landing_offset_m, const Vec2& aim_m);
+
+/// The leader's ground distance to go in `phase` [m]: before the downwind leg
+/// the ground covered while descending height_above_aim_m at the planning
+/// glide (ground speed over horizontal airspeed), then the plan's path left
+/// (plan_distance_to_go_m), and when homing the straight line to its aim.
+double leader_distance_to_go_m(const EnergyParams& e, const EnergyPlan& plan, Phase phase, const Vec2& x_m,
+                               const Vec2& aim_m, double height_above_aim_m, double ground_speed_mps,
+                               double horizontal_airspeed_mps);
+
 /// Unit direction of the loiter vector field at p around centre c, radius R:
 /// ∝ −(d² − R²) r̂ + 2dR t̂ (tangent at d = R, inward far away).
 Vec2 loiter_direction(const Vec2& p_m, const Vec2& centre_m, double radius_m, bool counterclockwise);

@@ -74,12 +74,22 @@ enum class PairSearch : std::uint8_t {
   all,   ///< every airborne pair every step: the reference `near` is tested against
 };
 
-/// Simulates one run, its vector stages on instruction set `isa` (or the
-/// widest this processor runs, if it cannot run `isa`). Every set, and either
-/// pair search, gives the same record.
-/// @pre scenario and inputs validated (sizes agree, parameters in range, graph reachable).
-/// A non-finite state ends the run as `numerical_failure`; a run not landed by
-/// time_limit_s ends as `timeout`. Never throws for numerical reasons.
+/// Throws std::invalid_argument, naming every field at fault and what was
+/// expected, when (scenario, inputs) do not describe a run: sizes that
+/// disagree with n_parafoils, an edge outside the formation, a follower the
+/// leader cannot reach, a non-positive step, time constant or scale, a
+/// vehicle whose limits are out of order. These would index out of bounds or
+/// divide by zero. A non-finite state is not rejected: it ends the run as
+/// `numerical_failure`, a record like any other. The ranges a configuration
+/// file must respect are checked, with file and key, when it is read.
+void validate(const Scenario& scenario, const RunInputs& inputs);
+
+/// Simulates one run (core/step.hpp), its vector stages on instruction set
+/// `isa` (or the widest this processor runs, if it cannot run `isa`). Every
+/// set, and either pair search, gives the same record.
+/// Calls validate() first. A non-finite state ends the run as
+/// `numerical_failure`; a run not landed by time_limit_s ends as `timeout`.
+/// Never throws for numerical reasons.
 RunResult simulate(const Scenario& scenario, const RunInputs& inputs, StepObserver* observer = nullptr,
                    lanes::Isa isa = lanes::widest_isa(), PairSearch pairs = PairSearch::near);
 

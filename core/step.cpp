@@ -1,0 +1,729 @@
+#include "core/step.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+
+#include "core/vehicle.hpp"
+
+namespace pfmc {
+
+namespace {
+
+Vec2 saturate(const Vec2& v, double max_norm) {
+  const double n = v.norm();
+  return n > max_norm ? Vec2(v * (max_norm / n)) : v;
+}
+
+/// Ground speed achievable along unit direction d at horizontal airspeed va in
+/// wind w: w·d + sqrt(va² − (w·n)²), n ⟂ d. Never below a crawl.
+double ground_speed_along(const Vec2& d, double va_mps, const Vec2& w_mps) {
+  const double along = w_mps.dot(d);
+  const double cross = w_mps.x() * d.y() - w_mps.y() * d.x();
+  return std::max(0.5, along + std::sqrt(std::max(0.0, va_mps * va_mps - cross * cross)));
+}
+
+Vec3 air_velocity_of(const State& s, int i) { return Vec3(s.va_x_mps[i], s.va_y_mps[i], s.va_z_mps[i]); }
+
+bool finite_state(const State& s, int i) {
+  // One test for six numbers: a NaN or infinity anywhere makes the sum's
+  // difference with itself NaN. (A finite sum that overflows counts as a
+  // failure too, which a state of ~1e308 is.)
+  const Vec3& p = s.pos_m[i];
+  const double sum = p.x() + p.y() + p.z() + s.heading_rad[i] + s.gamma_rad[i] + s.airspeed_mps[i];
+  return sum - sum == 0.0;
+}
+
+/// Column c of a block of np-long lane columns.
+double* column(std::vector<double>& a, int np, int c) { return a.data() + static_cast<std::size_t>(c) * np; }
+const double* column(const std::vector<double>& a, int np, int c) {
+  return a.data() + static_cast<std::size_t>(c) * np;
+}
+
+/// The airborne pairs (i < j, as i·n + j, in order) within reach_m of each
+/// other on x and on y; every airborne pair for small formations.
+void near_pairs(const Model& m, State& s, const double* px, const double* py, double reach_m,
+                std::vector<std::int64_t>& out) {
+  const int n = m.n;
+  out.clear();
+  const bool sweep = n > m.all_pairs_up_to && reach_m < std::numeric_limits<double>::max();
+  if (!sweep) {  // every airborne pair
+    for (int i = 0; i < n; ++i) {
+      if (!s.airborne[i]) continue;
+      for (int j = i + 1; j < n; ++j)
+        if (s.airborne[j]) out.push_back(static_cast<std::int64_t>(i) * n + j);
+    }
+    return;
+  }
+  // Sort and sweep along x: a pair further apart than the reach on x or on y
+  // is further apart than the reach.
+  std::vector<int>& by_x = s.by_x;
+  by_x.clear();
+  for (int i = 0; i < n; ++i)
+    if (s.airborne[i]) by_x.push_back(i);
+  std::sort(by_x.begin(), by_x.end(), [px](int a, int b) { return px[a] < px[b] || (px[a] == px[b] && a < b); });
+  const std::size_t cnt = by_x.size();
+  for (std::size_t a = 0; a < cnt; ++a) {
+    const int i = by_x[a];
+    for (std::size_t b = a + 1; b < cnt && px[by_x[b]] - px[i] <= reach_m; ++b) {
+      const int j = by_x[b];
+      if (std::fabs(py[j] - py[i]) > reach_m) continue;
+      out.push_back(i < j ? static_cast<std::int64_t>(i) * n + j : static_cast<std::int64_t>(j) * n + i);
+    }
+  }
+  std::sort(out.begin(), out.end());  // (i, j) in order: the sums and the first pair at a minimum depend on it
+}
+
+/// Sets parafoil i's terrain hold-off for a margin found at (x, y): of a few
+/// reaches, the one that lets it fly furthest before the next look at the bound.
+void hold_terrain_off(const Model& m, State& s, int i, double x_m, double y_m, double margin_m) {
+  double best_flight = -1.0;
+  for (double reach_m = 25.0; reach_m <= 1600.0; reach_m *= 4.0) {
+    const double slope = m.terrain_bound.slope_within(x_m, y_m, reach_m);
+    const double flight = slope > 0.0 ? std::min(reach_m, margin_m / slope) : reach_m;
+    if (flight > best_flight) {
+      best_flight = flight;
+      s.terrain_skip_slope[i] = slope;
+      // Flown |Δx|+|Δy| bounds the distance from (x, y); a little is kept back for its rounding.
+      s.terrain_skip_reach_m[i] = reach_m * (1.0 - 1e-9);
+    }
+  }
+  s.terrain_skip_m[i] = margin_m;
+}
+
+}  // namespace
+
+VehicleState State::vehicle(int i) const {
+  VehicleState out;
+  out.p_m = pos_m[i];
+  out.heading_rad = heading_rad[i];
+  out.gamma_rad = gamma_rad[i];
+  out.airspeed_mps = airspeed_mps[i];
+  out.turn_rate_rad_s = turn_rate_rad_s[i];
+  return out;
+}
+
+Model::Model(const Scenario& sc_, const RunInputs& in_, lanes::Isa isa, PairSearch pairs)
+    : sc(sc_),
+      in(in_),
+      n(sc_.n_parafoils),
+      np(lanes::padded(sc_.n_parafoils)),
+      dt_s(sc_.dt_s),
+      kernels(lanes::kernels(isa)),
+      all_pairs_up_to(pairs == PairSearch::all ? std::numeric_limits<int>::max() : kAllPairsUpTo),
+      graph(Graph::build(sc_.n_parafoils, sc_.formation.edges)),
+      obstacles(in_.terrain),
+      terrain_bound(in_.terrain),
+      mean_wind(in_.mean_wind) {}
+
+Model compile_model(const Scenario& sc, const RunInputs& in, lanes::Isa isa, PairSearch pairs) {
+  validate(sc, in);
+  const int n = sc.n_parafoils;
+  const FormationParams& F = sc.formation;
+  Model m(sc, in, isa, pairs);
+  m.h0_m = in.terrain.base_m;
+  m.n_peaks = static_cast<int>(in.terrain.peaks.size());
+  m.obstacle_reach_m = sc.svv.buffer_m;
+  m.tan_plan = -1.0 / sc.energy.planning_glide_ratio;
+  m.cos_plan = 1.0 / std::sqrt(1.0 + m.tan_plan * m.tan_plan);
+  m.aim_m.resize(n);
+  for (int i = 0; i < n; ++i) m.aim_m[i] = sc.target_m.head<2>() + F.landing_offsets_m[i];
+  m.aim_z_m = sc.target_m.z();
+  m.forecast_wind_mps = m.mean_wind.at(sc.energy.final_gate_height_m);
+  double extent = 0.0;
+  for (const Vec2& o : F.landing_offsets_m) extent = std::max(extent, o.norm());
+  m.plan = plan_energy_over_terrain(sc.energy, in.vehicles[0], m.aim_m[0], m.forecast_wind_mps, in.terrain, extent,
+                                    sc.svv.buffer_m);
+  m.first_phase = first_leader_phase(sc.energy);
+  m.est_gain = 1.0 - std::exp(-m.dt_s / sc.wind_estimate_tau_s);
+  m.cos_ref_step = std::cos(F.ref_turn_rate_rad_s * m.dt_s);
+  m.sin_ref_step = std::sin(F.ref_turn_rate_rad_s * m.dt_s);
+  m.sep_full_sq_m2 = F.separation_full_m * F.separation_full_m;
+  m.collision_sq_m2 = sc.collision_distance_m * sc.collision_distance_m;
+  m.near_miss_sq_m2 = sc.near_miss_distance_m * sc.near_miss_distance_m;
+  m.pair_params = lanes::PairParams{F.repulsion_cutoff_m * F.repulsion_cutoff_m, F.separation_lookahead_s,
+                                    F.separation_lookahead_s * F.separation_lookahead_s};
+  // The padding's constants are the first vehicle's: inputs that keep every
+  // kernel on its fast path.
+  m.veh_consts.assign(10 * static_cast<std::size_t>(m.np), 0.0);
+  for (int i = 0; i < m.np; ++i) {
+    const VehicleLimits lim(in.vehicles[i < n ? i : 0]);
+    const VehicleParams& vp = *lim.params;
+    const double c[10] = {vp.response_time_s,       lim.inv_response_time_s, lim.tan_gamma_steep,
+                          lim.tan_gamma_shallow,    vp.min_airspeed_mps,     vp.max_airspeed_mps,
+                          lim.max_turn_accel_mps2,  vp.max_turn_rate_rad_s,  vp.max_gamma_rate_rad_s,
+                          vp.max_airspeed_rate_mps2};
+    for (int c_i = 0; c_i < 10; ++c_i) column(m.veh_consts, m.np, c_i)[i] = c[c_i];
+  }
+  return m;
+}
+
+State initial_state(const Model& m) {
+  const Scenario& sc = m.sc;
+  const RunInputs& in = m.in;
+  const int n = m.n, np = m.np;
+  State s(GustGenerator(sc.gusts, n, in.campaign_seed, in.run_index, in.mean_wind.toward_rad, m.dt_s));
+  s.pos_m.resize(n);
+  for (auto* a : {&s.heading_rad, &s.gamma_rad, &s.turn_rate_rad_s, &s.va_x_mps, &s.va_y_mps, &s.va_z_mps,
+                  &s.va_h_mps, &s.max_turn_accel_seen_mps2})
+    a->assign(np, 0.0);
+  s.airspeed_mps.assign(np, in.vehicles[0].trim_airspeed_mps);
+  s.airborne.assign(n, 1);
+  s.n_airborne = n;
+  for (auto* a : {&s.x_m, &s.v_mps, &s.wind_mps, &s.wind_est_mps, &s.gust_mps, &s.u_mps2, &s.rep_m, &s.v_svv_mps,
+                  &s.field_total_mps})
+    a->assign(n, Vec2::Zero());
+  for (auto* a : {&s.vz_mps, &s.height_agl_m, &s.height_above_aim_m, &s.avoid_w, &s.nearest_sq_m2, &s.tan_gamma_cmd})
+    a->assign(n, 0.0);
+  s.terrain_skip_m.assign(n, -1.0);
+  s.terrain_skip_slope.assign(n, 0.0);
+  s.terrain_skip_reach_m.assign(n, -1.0);
+  s.obs_buf.resize(static_cast<std::size_t>(n) * std::max(m.n_peaks, 1));
+  s.field.resize(n);
+  s.peak_active.resize(std::max(m.n_peaks, 1));
+  s.in_collision.assign(static_cast<std::size_t>(n) * n, 0);
+  s.in_near.assign(static_cast<std::size_t>(n) * n, 0);
+  s.touched_down.reserve(n);
+
+  s.r.parafoil_status.assign(n, RunStatus::timeout);
+  s.r.landing_error_m.assign(n, kUnset);
+  s.r.touchdown_m.assign(n, Vec3::Constant(kUnset));
+  s.r.touchdown_time_s.assign(n, kUnset);
+  s.r.avoidance_steps_per_peak.assign(m.n_peaks, 0);
+
+  for (int i = 0; i < n; ++i) {
+    const ReleaseState& rs = in.release[i];
+    s.pos_m[i] = rs.p_m;
+    s.heading_rad[i] = rs.heading_rad;
+    s.gamma_rad[i] = rs.gamma_rad;
+    s.airspeed_mps[i] = rs.airspeed_mps;
+    const Vec3 va0 = air_velocity_mps(s.vehicle(i), s.va_h_mps[i]);
+    s.va_x_mps[i] = va0.x();
+    s.va_y_mps[i] = va0.y();
+    s.va_z_mps[i] = va0.z();
+  }
+  // The actuation's seven input columns; the padding's keep the kernel on its fast path.
+  s.act_in.assign(7 * static_cast<std::size_t>(np), 0.0);
+  s.active.assign(np, 0);
+  for (int i = 0; i < np; ++i) {
+    const VehicleLimits lim(in.vehicles[i < n ? i : 0]);
+    column(s.act_in, np, 0)[i] = column(s.act_in, np, 1)[i] = lim.params->trim_airspeed_mps;  // ground velocity
+    column(s.act_in, np, 6)[i] = lim.tan_gamma_shallow;
+  }
+  s.leader_phase = m.first_phase;
+
+  const int max_pairs = n * (n - 1) / 2;
+  s.pair_first.reserve(max_pairs);
+  s.pair_second.reserve(max_pairs);
+  s.pair_keys.reserve(max_pairs);
+  s.event_keys.reserve(2 * static_cast<std::size_t>(max_pairs));
+  s.flagged.reserve(max_pairs);
+  s.by_x.reserve(n);
+  s.event_x_m.resize(n);
+  s.event_y_m.resize(n);
+  s.pair_masks.resize(2 * static_cast<std::size_t>(lanes::padded(max_pairs)));
+  s.pair_p.resize(3 * static_cast<std::size_t>(n));
+  s.pair_v.resize(3 * static_cast<std::size_t>(n));
+  s.pair_out.resize(3 * static_cast<std::size_t>(n));
+  s.pair_scratch.resize(9 * static_cast<std::size_t>(lanes::padded(max_pairs)));
+  return s;
+}
+
+bool begin_step(const Model& m, State& s) {
+  s.t_s = static_cast<double>(s.k) * m.dt_s;
+  s.touched_down.clear();
+  return !(s.n_airborne == 0 || s.failed) && s.t_s < m.sc.time_limit_s;
+}
+
+void sense(const Model& m, State& s) {
+  const int n = m.n;
+  for (int i = 0; i < n; ++i) s.height_agl_m[i] = s.pos_m[i].z() - m.h0_m;
+  s.gusts.advance(s.t_s, s.height_agl_m.data(), s.gust_mps.data());
+  // The first step's estimate is the truth or, for the others, the mean wind.
+  const WindEstimate estimate =
+      s.k == 0 && m.sc.wind_estimate != WindEstimate::truth ? WindEstimate::mean : m.sc.wind_estimate;
+  for (int i = 0; i < n; ++i) {
+    const Vec3& p = s.pos_m[i];
+    s.height_above_aim_m[i] = p.z() - m.aim_z_m;
+    if (s.airborne[i]) {
+      s.x_m[i] = p.head<2>();
+      const Vec2 w_mean = m.mean_wind.at(s.height_agl_m[i]);
+      s.wind_mps[i] = w_mean + s.gust_mps[i];
+      switch (estimate) {
+        case WindEstimate::truth: s.wind_est_mps[i] = s.wind_mps[i]; break;
+        case WindEstimate::mean: s.wind_est_mps[i] = w_mean; break;
+        default: s.wind_est_mps[i] += m.est_gain * (s.wind_mps[i] - s.wind_est_mps[i]);
+      }
+      const Vec3 va_i = air_velocity_of(s, i);
+      s.v_mps[i] = va_i.head<2>() + s.wind_mps[i];
+      s.vz_mps[i] = va_i.z();
+    }
+    // The separation kernel's inputs, laid out a stage early: a vector load
+    // spanning scalar stores still in flight waits for them (docs/performance.md).
+    s.active[i] = s.airborne[i] ? -1 : 0;
+    s.pair_p[i] = p.x();
+    s.pair_p[n + i] = p.y();
+    s.pair_p[2 * n + i] = p.z();
+    s.pair_v[i] = s.v_mps[i].x();
+    s.pair_v[n + i] = s.v_mps[i].y();
+    s.pair_v[2 * n + i] = s.vz_mps[i];
+  }
+}
+
+void guide(const Model& m, State& s) {
+  const Scenario& sc = m.sc;
+  const FormationParams& F = sc.formation;
+  const int n = m.n;
+  s.leader_up = s.airborne[0];
+  s.h_lead_m = s.pos_m[0].z() - m.aim_z_m;
+  if (s.leader_up)
+    s.leader_phase = next_leader_phase(sc.energy, m.plan, s.leader_phase, s.x_m[0], s.v_mps[0], s.h_lead_m);
+  // Each parafoil's field for its traction vector, and its avoidance priority
+  // a_i: full when a contour is avoidance_lookahead_s away at airspeed, none at
+  // the buffer's outer edge, linear between.
+  auto guide_one = [&](int i, const Vec2& v_t) {
+    Obstacle* ob = s.obs_buf.data() + static_cast<std::size_t>(i) * std::max(m.n_peaks, 1);
+    const int n_obs = m.obstacles.find(s.x_m[i], s.pos_m[i].z(), m.obstacle_reach_m, ob);
+    if (n_obs == 0) {  // the usual case: traction alone
+      SvvField f;
+      f.v_t = v_t;
+      s.field_total_mps[i] = f.total();
+      s.avoid_w[i] = 0.0;
+      s.field[i] = f;  // the observer's
+      return;
+    }
+    std::fill(s.peak_active.begin(), s.peak_active.end(), 0);
+    s.field[i] = svv_field(sc.svv, v_t, ob, n_obs, s.peak_active.data());
+    s.field_total_mps[i] = s.field[i].total();
+    for (int p = 0; p < m.n_peaks; ++p) s.r.avoidance_steps_per_peak[p] += s.peak_active[p];
+    double a = 0.0;
+    const double full_m = std::max(s.airspeed_mps[i], 1.0) * F.avoidance_lookahead_s;
+    const double none_m = std::max(sc.svv.buffer_m, full_m + 1.0);
+    for (int q = 0; q < n_obs; ++q) {
+      const double gap = ob[q].distance_m - ob[q].radius_m;
+      a = std::max(a, std::clamp((none_m - gap) / (none_m - full_m), 0.0, 1.0));
+    }
+    s.avoid_w[i] = a;
+  };
+  // Followers fly the leader's phase, the plan translated by their landing
+  // offset; once the leader is down each homes on its own aim.
+  for (int i = 0; i < n; ++i) {
+    if (!s.airborne[i]) continue;
+    const Phase ph = s.leader_up ? s.leader_phase : Phase::homing;
+    guide_one(i, phase_traction_mps(sc.svv, sc.energy, m.plan, ph, s.x_m[i], F.landing_offsets_m[i], m.aim_m[i]));
+  }
+
+  // ---- the formation reference v_d from the leader's SVV resultant -------
+  s.v_d_mps = Vec2::Zero();
+  s.v_d_dot_mps2 = Vec2::Zero();
+  if (!s.leader_up) return;
+  // The reference direction turns toward the leader's resultant at a rate the
+  // whole formation can fly, so every follower turns the same way (a 180°
+  // reversal at the final turn point otherwise leaves each parafoil to pick
+  // its own side). An exact reversal turns in the loiter sense.
+  const Vec2& tot = s.field_total_mps[0];
+  const double tot_norm = tot.norm();
+  if (!s.have_v_d_prev) {
+    s.v_d_dir = tot_norm > 1e-9 ? Vec2(tot / tot_norm) : Vec2(std::cos(s.heading_rad[0]), std::sin(s.heading_rad[0]));
+  } else if (tot_norm > 1e-9) {
+    const Vec2 want = tot / tot_norm;
+    if (s.v_d_dir.dot(want) >= m.cos_ref_step) {
+      s.v_d_dir = want;  // within one step's turn
+    } else {
+      const double cross = s.v_d_dir.x() * want.y() - s.v_d_dir.y() * want.x();
+      const bool left = std::abs(cross) < 1e-9 ? sc.energy.loiter_counterclockwise : cross > 0.0;
+      const double sn = left ? m.sin_ref_step : -m.sin_ref_step;
+      const Vec2& d = s.v_d_dir;
+      s.v_d_dir = Vec2(m.cos_ref_step * d.x() - sn * d.y(), sn * d.x() + m.cos_ref_step * d.y()).normalized();
+    }
+  }
+  s.v_d_mps = s.v_d_dir * ground_speed_along(s.v_d_dir, m.in.vehicles[0].trim_airspeed_mps * m.cos_plan, s.wind_est_mps[0]);
+  if (s.have_v_d_prev) s.v_d_dot_mps2 = saturate((s.v_d_mps - s.v_d_prev_mps) / m.dt_s, F.max_ref_accel_mps2);
+  s.v_d_prev_mps = s.v_d_mps;
+  s.have_v_d_prev = true;
+}
+
+void separate(const Model& m, State& s) {
+  // For each pair within reach the closest approach within the look-ahead;
+  // inside the cut-off, the push P_ik (x_i − x_k) along the horizontal
+  // direction of that approach (or of now, or across the relative velocity
+  // when the parafoils are stacked), Eq. 22–23. Its inputs were laid out by
+  // sense().
+  const int n = m.n;
+  const FormationParams& F = m.sc.formation;
+  // Two parafoils are in reach of each other's push when within the cut-off
+  // plus their closing speed times the look-ahead; the closing speed is at
+  // most twice the largest deviation from the mean velocity. A pair out of
+  // reach contributes nothing (lanes::PairIo), so leaving it out changes no
+  // bit; the margin keeps a pair the push's own test would keep.
+  double reach_m = std::numeric_limits<double>::max();
+  if (n > m.all_pairs_up_to) {
+    double mx = 0.0, my = 0.0, mz = 0.0;
+    int up = 0;
+    for (int i = 0; i < n; ++i) {
+      if (!s.airborne[i]) continue;
+      mx += s.pair_v[i];
+      my += s.pair_v[n + i];
+      mz += s.pair_v[2 * n + i];
+      ++up;
+    }
+    if (up > 0) {
+      mx /= up;
+      my /= up;
+      mz /= up;
+    }
+    double dev_sq = 0.0;
+    for (int i = 0; i < n; ++i) {
+      if (!s.airborne[i]) continue;
+      const double ex = s.pair_v[i] - mx, ey = s.pair_v[n + i] - my, ez = s.pair_v[2 * n + i] - mz;
+      dev_sq = std::max(dev_sq, ex * ex + ey * ey + ez * ez);
+    }
+    const double reach = F.repulsion_cutoff_m + 2.0 * std::sqrt(dev_sq) * F.separation_lookahead_s;
+    if (std::isfinite(reach)) reach_m = reach * (1.0 + 1e-6) + 1e-3;
+  }
+  near_pairs(m, s, s.pair_p.data(), s.pair_p.data() + n, reach_m, s.pair_keys);
+  s.pair_first.clear();
+  s.pair_second.clear();
+  for (std::int64_t key : s.pair_keys) {
+    s.pair_first.push_back(static_cast<std::int32_t>(key / n));
+    s.pair_second.push_back(static_cast<std::int32_t>(key % n));
+  }
+  lanes::PairIo io;
+  io.n_parafoils = n;
+  io.active = s.active.data();
+  io.p_x_m = s.pair_p.data();
+  io.p_y_m = s.pair_p.data() + n;
+  io.p_z_m = s.pair_p.data() + 2 * n;
+  io.v_x_mps = s.pair_v.data();
+  io.v_y_mps = s.pair_v.data() + n;
+  io.v_z_mps = s.pair_v.data() + 2 * n;
+  io.n_pairs = static_cast<int>(s.pair_first.size());
+  io.first = s.pair_first.data();
+  io.second = s.pair_second.data();
+  io.scratch = s.pair_scratch.data();
+  io.mask_scratch = s.pair_masks.data();
+  io.rep_x_m = s.pair_out.data();
+  io.rep_y_m = s.pair_out.data() + n;
+  io.nearest_sq_m2 = s.pair_out.data() + 2 * n;
+  m.kernels.pairs(io, m.pair_params);
+  for (int i = 0; i < n; ++i) {
+    s.rep_m[i] = Vec2(s.pair_out[i], s.pair_out[n + i]);
+    s.nearest_sq_m2[i] = s.pair_out[2 * n + i];
+  }
+}
+
+void control(const Model& m, State& s) {
+  const Scenario& sc = m.sc;
+  const FormationParams& F = sc.formation;
+  const int n = m.n;
+  const double gs_lead = s.v_mps[0].norm();
+  const double inv_gs_lead = 1.0 / std::max(gs_lead, 0.5);
+  const double s_lead_ground = leader_distance_to_go_m(sc.energy, m.plan, s.leader_phase, s.x_m[0], m.aim_m[0],
+                                                       s.h_lead_m, gs_lead, s.va_h_mps[0]);
+  // Stage by stage over the parafoils: each parafoil's chain is long and
+  // dependent, and stage by stage the processor overlaps several.
+  for (int i = s.leader_up ? 1 : 0; i < n; ++i) {  // v_svv: the followers' (and solo parafoils') reference
+    if (!s.airborne[i]) continue;
+    const Vec2& V_i = s.field_total_mps[i];
+    const double V_i_sq = V_i.squaredNorm();
+    const Vec2 dir_i = V_i_sq > 1e-18 ? Vec2(V_i * (1.0 / std::sqrt(V_i_sq)))
+                                      : Vec2(std::cos(s.heading_rad[i]), std::sin(s.heading_rad[i]));
+    s.v_svv_mps[i] = dir_i * ground_speed_along(dir_i, m.in.vehicles[i].trim_airspeed_mps * m.cos_plan, s.wind_est_mps[i]);
+  }
+  const char* airborne = s.airborne.data();
+  for (int i = 0; i < n; ++i) {
+    if (!airborne[i]) continue;
+    const Vec2& V_i = s.field_total_mps[i];
+    const double a = s.avoid_w[i];
+    const Vec2& v_svv = s.v_svv_mps[i];
+    const Vec2 u_obs = obstacle_term_mps2(a * F.k_v_s, F.rho0, V_i, s.rep_m[i]);
+    if (i == 0) {
+      s.u_mps2[i] = velocity_term_mps2(F.lambda_s, 0.0, s.v_mps[i], Vec2::Zero(), s.v_d_mps, s.v_d_dot_mps2) + u_obs;
+    } else if (s.leader_up) {
+      FollowerInputs fi;
+      fi.consensus_error_m = consensus_error_m(m.graph, i, s.x_m.data(), F.offsets_m.data(), airborne);
+      fi.consensus_velocity_mps = consensus_velocity_mps(m.graph, i, s.v_mps.data(), airborne);
+      fi.v_mps = s.v_mps[i];
+      fi.v_d_mps = s.v_d_mps;
+      fi.v_d_dot_mps2 = s.v_d_dot_mps2;
+      fi.svv_mps = V_i;
+      fi.v_svv_mps = v_svv;
+      fi.repulsion_sum_m = s.rep_m[i];
+      fi.avoidance_weight = a;
+      // Only distances below separation_full_m matter to Eq. 18's priorities.
+      fi.nearest_m = s.nearest_sq_m2[i] < m.sep_full_sq_m2 ? std::sqrt(s.nearest_sq_m2[i]) : F.separation_full_m;
+      s.u_mps2[i] = follower_command_mps2(F, fi);
+    } else {
+      s.u_mps2[i] = velocity_term_mps2(F.lambda_s, 0.0, s.v_mps[i], Vec2::Zero(), v_svv, Vec2::Zero()) + u_obs;
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    if (!airborne[i]) continue;
+    // Vertical channel: each parafoil's own glide slope to its own aim.
+    const double h_i = s.height_above_aim_m[i];
+    const double gs = i == 0 ? gs_lead : s.v_mps[i].norm(), vh = s.va_h_mps[i];
+    if (i == 0 && (s.leader_phase == Phase::approach || s.leader_phase == Phase::loiter)) {
+      s.tan_gamma_cmd[i] = m.tan_plan;
+    } else if (i == 0 || !s.leader_up) {
+      const double dist = i == 0 ? s_lead_ground : (s.x_m[i] - m.aim_m[i]).norm();
+      s.tan_gamma_cmd[i] = glide_slope_command_tan(h_i, dist, gs, vh);
+    } else {
+      // Land when the leader lands: the leader's time to go, flown at this
+      // parafoil's own ground speed, is its distance to go.
+      s.tan_gamma_cmd[i] = glide_slope_command_tan(h_i, s_lead_ground * gs * inv_gs_lead, gs, vh);
+    }
+  }
+}
+
+void actuate(const Model& m, State& s) {
+  const int n = m.n, np = m.np;
+  double* in_col = s.act_in.data();
+  for (int i = 0; i < n; ++i) {
+    if (!s.airborne[i]) continue;
+    in_col[i] = s.v_mps[i].x();
+    in_col[np + i] = s.v_mps[i].y();
+    in_col[2 * np + i] = s.u_mps2[i].x();
+    in_col[3 * np + i] = s.u_mps2[i].y();
+    in_col[4 * np + i] = s.wind_est_mps[i].x();
+    in_col[5 * np + i] = s.wind_est_mps[i].y();
+    in_col[6 * np + i] = s.tan_gamma_cmd[i];
+  }
+  lanes::ActuateIo io;
+  io.n_parafoils = n;
+  io.active = s.active.data();
+  const std::vector<double>& c = m.veh_consts;
+  io.horizon_s = column(c, np, 0);
+  io.inv_response_time_s = column(c, np, 1);
+  io.tan_gamma_steep = column(c, np, 2);
+  io.tan_gamma_shallow = column(c, np, 3);
+  io.min_airspeed_mps = column(c, np, 4);
+  io.max_airspeed_mps = column(c, np, 5);
+  io.max_turn_accel_mps2 = column(c, np, 6);
+  io.max_turn_rate_rad_s = column(c, np, 7);
+  io.max_gamma_rate_rad_s = column(c, np, 8);
+  io.max_airspeed_rate_mps2 = column(c, np, 9);
+  io.v_x_mps = in_col;
+  io.v_y_mps = in_col + np;
+  io.u_x_mps2 = in_col + 2 * np;
+  io.u_y_mps2 = in_col + 3 * np;
+  io.wind_est_x_mps = in_col + 4 * np;
+  io.wind_est_y_mps = in_col + 5 * np;
+  io.tan_gamma_cmd = in_col + 6 * np;
+  io.heading_rad = s.heading_rad.data();
+  io.gamma_rad = s.gamma_rad.data();
+  io.airspeed_mps = s.airspeed_mps.data();
+  io.turn_rate_rad_s = s.turn_rate_rad_s.data();
+  io.va_x_mps = s.va_x_mps.data();
+  io.va_y_mps = s.va_y_mps.data();
+  io.va_z_mps = s.va_z_mps.data();
+  io.va_h_mps = s.va_h_mps.data();
+  io.max_turn_accel_seen_mps2 = s.max_turn_accel_seen_mps2.data();
+  m.kernels.actuate(io, m.dt_s);
+}
+
+void integrate(const Model& m, State& s) {
+  const Scenario& sc = m.sc;
+  const FormationParams& F = sc.formation;
+  const TerrainParams& terrain = m.in.terrain;
+  const int n = m.n;
+  const double dt = m.dt_s, t = s.t_s;
+  RunResult& r = s.r;
+  // ---- formation error while the leader flies ---------------------------
+  if (s.leader_up && n > 1) {
+    double sq = 0.0;
+    int cnt = 0;
+    for (int i = 1; i < n; ++i) {
+      if (!s.airborne[i]) continue;
+      sq += (s.x_m[i] - s.x_m[0] - F.offsets_m[i]).squaredNorm();
+      ++cnt;
+    }
+    if (cnt > 0) {
+      s.formation_sq_sum_m2 += sq;
+      s.formation_count += cnt;
+      if (std::sqrt(sq / cnt) >= sc.formation_error_bound_m) s.last_unformed_time_s = t + dt;
+    }
+  }
+
+  // ---- Eq. 1 and touchdown -----------------------------------------------
+  for (int i = 0; i < n; ++i) {
+    if (!s.airborne[i]) continue;
+    const Vec3 p_old = s.pos_m[i];
+    s.pos_m[i] += (air_velocity_of(s, i) + Vec3(s.wind_mps[i].x(), s.wind_mps[i].y(), 0.0)) * dt;  // Eq. 1
+    if (!finite_state(s, i)) {
+      r.parafoil_status[i] = RunStatus::numerical_failure;
+      s.failed = true;
+      continue;
+    }
+    const Vec3& p = s.pos_m[i];
+    // Skip the terrain when it cannot matter: with the terrain's upper bound
+    // below the parafoil there is no touchdown, and with it also below the
+    // strike height or further below than the smallest clearance so far, no
+    // new minimum clearance over a mountain.
+    // That level only falls as fast as the parafoil descends (the smallest
+    // clearance only shrinks, which raises it), and within a reach of where
+    // the margin was found the bound changes by at most a local slope per
+    // metre flown, so the margin is spent down step by step before the bound
+    // is evaluated again. The 1 µm kept back covers rounding: every skip is
+    // one the bound itself would have made.
+    const double flown = std::fabs(p.x() - p_old.x()) + std::fabs(p.y() - p_old.y());
+    s.terrain_skip_m[i] -= s.terrain_skip_slope[i] * flown + std::max(0.0, p_old.z() - p.z());
+    s.terrain_skip_reach_m[i] -= flown;
+    if (s.terrain_skip_m[i] > 0.0 && s.terrain_skip_reach_m[i] > 0.0) continue;
+    const double rise = p.z() - m.h0_m;
+    const double level = std::isnan(r.min_terrain_clearance_m)
+                             ? terrain.strike_height_m
+                             : std::max(terrain.strike_height_m, rise - r.min_terrain_clearance_m);
+    const double margin = m.terrain_bound.margin_m(p.x(), p.y(), std::min(rise, level));
+    if (margin > 0.0) {
+      hold_terrain_off(m, s, i, p.x(), p.y(), margin - 1e-6);
+      continue;
+    }
+    const double h_new = terrain_height_m(terrain, p.x(), p.y());
+    if (h_new - m.h0_m > terrain.strike_height_m) {
+      const double clr = std::max(0.0, p.z() - h_new);
+      if (std::isnan(r.min_terrain_clearance_m) || clr < r.min_terrain_clearance_m) r.min_terrain_clearance_m = clr;
+    }
+    if (p.z() > h_new) continue;
+    // Touchdown inside this step: interpolate the crossing of z − h(x, y) = 0.
+    const double c0 = p_old.z() - terrain_height_m(terrain, p_old.x(), p_old.y());
+    const double c1 = p.z() - h_new;
+    const double f = c0 > c1 ? std::clamp(c0 / (c0 - c1), 0.0, 1.0) : 1.0;
+    const Vec3 td = p_old + f * (p - p_old);
+    const double h_td = terrain_height_m(terrain, td.x(), td.y());
+    s.pos_m[i] = Vec3(td.x(), td.y(), h_td);
+    s.airborne[i] = 0;
+    --s.n_airborne;
+    s.touched_down.push_back(i);
+    r.touchdown_m[i] = s.pos_m[i];
+    r.touchdown_time_s[i] = t + f * dt;
+    r.landing_error_m[i] = (td.head<2>() - m.aim_m[i]).norm();
+    r.parafoil_status[i] = h_td - m.h0_m > terrain.strike_height_m ? RunStatus::terrain_strike : RunStatus::landed;
+    if (i == 0 && n > 1) {
+      double sq = 0.0;
+      int cnt = 0;
+      for (int j = 1; j < n; ++j) {
+        if (!s.airborne[j]) continue;
+        sq += (s.pos_m[j].head<2>() - td.head<2>() - F.offsets_m[j]).squaredNorm();
+        ++cnt;
+      }
+      r.final_formation_error_m = cnt > 0 ? std::sqrt(sq / cnt) : 0.0;
+      r.formed_time_s = r.final_formation_error_m < sc.formation_error_bound_m ? s.last_unformed_time_s : kUnset;
+    }
+  }
+}
+
+void events(const Model& m, State& s) {
+  const int n = m.n;
+  RunResult& r = s.r;
+  // Only pairs that can set a new minimum or be within the near-miss (and so
+  // the collision) distance, and pairs flagged at their last step so that the
+  // flag is cleared: the rest change nothing. The margin covers rounding.
+  const double level_sq = std::max({s.min_separation_sq_m2, m.near_miss_sq_m2, m.collision_sq_m2});
+  const double reach_m = std::isfinite(level_sq) ? std::sqrt(level_sq) * (1.0 + 1e-6) + 1e-3
+                                                 : std::numeric_limits<double>::max();
+  const bool sweep = n > m.all_pairs_up_to;
+  if (sweep) {
+    for (int i = 0; i < n; ++i) {
+      s.event_x_m[i] = s.pos_m[i].x();
+      s.event_y_m[i] = s.pos_m[i].y();
+    }
+  }
+  near_pairs(m, s, s.event_x_m.data(), s.event_y_m.data(), reach_m, s.event_keys);
+  if (sweep && !s.flagged.empty()) {
+    std::size_t keep = 0;
+    for (std::int64_t key : s.flagged) {
+      const int i = static_cast<int>(key / n), j = static_cast<int>(key % n);
+      if (!s.in_collision[key] && !s.in_near[key]) continue;  // cleared at its last step
+      if (!s.airborne[i] || !s.airborne[j]) continue;  // a landed pair keeps its flags, as it is never looked at again
+      s.event_keys.push_back(key);
+      s.flagged[keep++] = key;
+    }
+    s.flagged.resize(keep);
+    std::sort(s.event_keys.begin(), s.event_keys.end());
+    s.event_keys.erase(std::unique(s.event_keys.begin(), s.event_keys.end()), s.event_keys.end());
+  }
+  for (std::int64_t key : s.event_keys) {
+    const int i = static_cast<int>(key / n), j = static_cast<int>(key % n);
+    const double d2 = (s.pos_m[i] - s.pos_m[j]).squaredNorm();
+    if (d2 < s.min_separation_sq_m2) {
+      s.min_separation_sq_m2 = d2;
+      r.min_separation_m = std::sqrt(d2);
+      r.min_separation_pair = {i, j};
+      r.min_separation_time_s = s.t_s + m.dt_s;
+    }
+    const std::size_t ij = static_cast<std::size_t>(key);
+    const bool coll = d2 < m.collision_sq_m2, near = d2 < m.near_miss_sq_m2;
+    if (coll && !s.in_collision[ij]) ++r.collision_events;
+    if (near && !s.in_near[ij]) ++r.near_miss_events;
+    if ((coll || near) && !s.in_collision[ij] && !s.in_near[ij] && sweep) s.flagged.push_back(key);
+    s.in_collision[ij] = coll;
+    s.in_near[ij] = near;
+  }
+  ++s.k;
+}
+
+void observe(const Model& m, const State& s, StepObserver& observer, bool touchdowns) {
+  const FormationParams& F = m.sc.formation;
+  auto emit = [&](int i) {
+    StepSample smp;
+    const VehicleState vs = s.vehicle(i);
+    smp.parafoil = i;
+    smp.state = &vs;
+    smp.wind_mps = s.wind_mps[i];
+    smp.svv = s.field[i];
+    smp.bank_rad = bank_from_turn_rate_rad(s.turn_rate_rad_s[i], s.airspeed_mps[i]);
+    if (touchdowns) {
+      smp.t_s = s.r.touchdown_time_s[i];
+      smp.terrain_m = s.pos_m[i].z();
+      smp.formation_error_m = i == 0 ? 0.0 : (s.pos_m[i].head<2>() - s.x_m[0] - F.offsets_m[i]).norm();
+      smp.phase = Phase::landed;
+      smp.touchdown = true;
+    } else {
+      smp.t_s = s.t_s;
+      smp.terrain_m = terrain_height_m(m.in.terrain, s.x_m[i].x(), s.x_m[i].y());
+      smp.formation_error_m = i > 0 && s.leader_up ? (s.x_m[i] - s.x_m[0] - F.offsets_m[i]).norm() : 0.0;
+      smp.phase = s.leader_up ? s.leader_phase : Phase::solo;
+    }
+    observer.on_step(smp);
+  };
+  if (touchdowns) {
+    for (int i : s.touched_down) emit(i);
+  } else {
+    for (int i = 0; i < m.n; ++i)
+      if (s.airborne[i]) emit(i);
+  }
+}
+
+RunResult finish(const Model& m, State& s) {
+  const int n = m.n;
+  RunResult& r = s.r;
+  r.steps = s.k;
+  double last_td = 0.0;
+  for (int i = 0; i < n; ++i) {
+    if (s.airborne[i] && r.parafoil_status[i] != RunStatus::numerical_failure)
+      r.parafoil_status[i] = s.failed ? RunStatus::numerical_failure : RunStatus::timeout;
+    if (!std::isnan(r.touchdown_time_s[i])) last_td = std::max(last_td, r.touchdown_time_s[i]);
+  }
+  r.flight_time_s = s.n_airborne > 0 ? s.t_s : last_td;
+  r.formation_rms_error_m =
+      s.formation_count > 0 ? std::sqrt(s.formation_sq_sum_m2 / static_cast<double>(s.formation_count)) : 0.0;
+  // tan(bank) = V φ̇ / g is monotonic in V|φ̇|: the lanes keep its maximum, atan is taken once.
+  double max_turn_accel = 0.0;  // [m/s²]
+  for (int i = 0; i < n; ++i) max_turn_accel = std::max(max_turn_accel, s.max_turn_accel_seen_mps2[i]);
+  r.max_bank_deg = std::atan(max_turn_accel / kGravity_mps2) * 180.0 / kPi;
+
+  r.status = RunStatus::landed;
+  for (RunStatus st : r.parafoil_status)
+    if (st == RunStatus::numerical_failure) r.status = RunStatus::numerical_failure;
+  if (r.status != RunStatus::numerical_failure) {
+    for (RunStatus st : r.parafoil_status)
+      if (st == RunStatus::terrain_strike) r.status = RunStatus::terrain_strike;
+  }
+  if (r.status == RunStatus::landed) {
+    for (RunStatus st : r.parafoil_status)
+      if (st == RunStatus::timeout) r.status = RunStatus::timeout;
+  }
+  return r;
+}
+
+}  // namespace pfmc
