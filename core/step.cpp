@@ -34,16 +34,25 @@ bool finite_state(const State& s, int i) {
   return sum - sum == 0.0;
 }
 
+/// A pair (i < j) as one sortable number: (i, j) in order is the keys in order.
+std::int64_t pair_key(int i, int j) { return static_cast<std::int64_t>(i) << 32 | j; }
+int first_of(std::int64_t key) { return static_cast<int>(key >> 32); }
+int second_of(std::int64_t key) { return static_cast<int>(key & 0xffffffff); }
+
 /// Column c of a block of np-long lane columns.
 double* column(std::vector<double>& a, int np, int c) { return a.data() + static_cast<std::size_t>(c) * np; }
 const double* column(const std::vector<double>& a, int np, int c) {
   return a.data() + static_cast<std::size_t>(c) * np;
 }
 
-/// The airborne pairs (i < j, as i·n + j, in order) within reach_m of each
-/// other on x and on y; every airborne pair for small formations.
-void near_pairs(const Model& m, State& s, const double* px, const double* py, double reach_m,
-                std::vector<std::int64_t>& out) {
+/// The airborne pairs (i < j, as pair_key(i, j), in increasing order) within reach_m
+/// of each other in 3-D; every airborne pair for small formations. `sw`
+/// keeps the airborne parafoils sorted along an axis from one call to the next,
+/// where they have barely moved, so that re-sorting them is one pass.
+/// With `slack_m`, the reach of a pair (i, j) is reach_m + slack_m[i] +
+/// slack_m[j], every slack at most max_slack_m.
+void near_pairs(const Model& m, State& s, const double* x_m, const double* y_m, const double* pz, double reach_m,
+                const double* slack_m, double max_slack_m, State::Sweep& sw, std::vector<std::int64_t>& out) {
   const int n = m.n;
   out.clear();
   const bool sweep = n > m.all_pairs_up_to && reach_m < std::numeric_limits<double>::max();
@@ -51,27 +60,78 @@ void near_pairs(const Model& m, State& s, const double* px, const double* py, do
     for (int i = 0; i < n; ++i) {
       if (!s.airborne[i]) continue;
       for (int j = i + 1; j < n; ++j)
-        if (s.airborne[j]) out.push_back(static_cast<std::int64_t>(i) * n + j);
+        if (s.airborne[j]) out.push_back(pair_key(i, j));
     }
     return;
   }
-  // Sort and sweep along x: a pair further apart than the reach on x or on y
-  // is further apart than the reach.
-  std::vector<int>& by_x = s.by_x;
-  by_x.clear();
-  for (int i = 0; i < n; ++i)
-    if (s.airborne[i]) by_x.push_back(i);
-  std::sort(by_x.begin(), by_x.end(), [px](int a, int b) { return px[a] < px[b] || (px[a] == px[b] && a < b); });
+  // Sort and sweep along the formation's longer horizontal axis: a pair
+  // further apart than the reach along it is further apart than the reach.
+  // The axis changes only when the other is half as long again, so that the
+  // order kept from the last call stays nearly sorted. The order is a strict
+  // one (coordinate, then index), so the insertion sort ends where a full
+  // sort would.
+  double lo_x = std::numeric_limits<double>::infinity(), hi_x = -lo_x, lo_y = lo_x, hi_y = hi_x;
+  for (int i = 0; i < n; ++i) {
+    if (!s.airborne[i]) continue;
+    lo_x = std::min(lo_x, x_m[i]);
+    hi_x = std::max(hi_x, x_m[i]);
+    lo_y = std::min(lo_y, y_m[i]);
+    hi_y = std::max(hi_y, y_m[i]);
+  }
+  const double along = sw.along_y ? hi_y - lo_y : hi_x - lo_x, across = sw.along_y ? hi_x - lo_x : hi_y - lo_y;
+  if (across > 1.5 * along) sw.along_y = !sw.along_y;
+  const double* px = sw.along_y ? y_m : x_m;
+  const double* py = sw.along_y ? x_m : y_m;
+  std::vector<int>& by_x = sw.order;
+  if (by_x.empty() && s.n_airborne > 0) {
+    for (int i = 0; i < n; ++i) by_x.push_back(i);
+  }
+  by_x.erase(std::remove_if(by_x.begin(), by_x.end(), [&](int i) { return !s.airborne[i]; }), by_x.end());
+  auto before = [px](int a, int b) { return px[a] < px[b] || (px[a] == px[b] && a < b); };
+  for (std::size_t a = 1; a < by_x.size(); ++a) {
+    const int v = by_x[a];
+    std::size_t b = a;
+    for (; b > 0 && before(v, by_x[b - 1]); --b) by_x[b] = by_x[b - 1];
+    by_x[b] = v;
+  }
+  // The margins cover rounding: every pair left out is one the caller's own
+  // test would reject.
+  auto with_margin = [](double r) { return r * (1.0 + 1e-6) + 1e-3; };
+  std::vector<int>& count = s.bucket_count;  // pairs per first index, then where each bucket starts
+  std::fill(count.begin(), count.end(), 0);
+  std::vector<std::int64_t>& found = s.pair_found;
+  found.clear();
   const std::size_t cnt = by_x.size();
   for (std::size_t a = 0; a < cnt; ++a) {
     const int i = by_x[a];
-    for (std::size_t b = a + 1; b < cnt && px[by_x[b]] - px[i] <= reach_m; ++b) {
+    const double base_m = slack_m ? reach_m + slack_m[i] : reach_m;
+    const double row_reach_m = with_margin(slack_m ? base_m + max_slack_m : base_m);
+    for (std::size_t b = a + 1; b < cnt; ++b) {
       const int j = by_x[b];
-      if (std::fabs(py[j] - py[i]) > reach_m) continue;
-      out.push_back(i < j ? static_cast<std::int64_t>(i) * n + j : static_cast<std::int64_t>(j) * n + i);
+      const double dx = px[j] - px[i];
+      if (dx > row_reach_m) break;
+      const double dy = py[j] - py[i], dz = pz[j] - pz[i];
+      const double r = with_margin(slack_m ? base_m + slack_m[j] : base_m);
+      if ((dx * dx + dy * dy) + dz * dz > r * r) continue;
+      const int lo = std::min(i, j), hi = std::max(i, j);
+      found.push_back(pair_key(lo, hi));
+      ++count[lo + 1];
     }
   }
-  std::sort(out.begin(), out.end());  // (i, j) in order: the sums and the first pair at a minimum depend on it
+  // (i, j) in order, as the sums and the first pair at a minimum depend on
+  // it: a counting sort by i, then each (short) bucket by j.
+  for (int i = 0; i < n; ++i) count[i + 1] += count[i];
+  out.resize(found.size());
+  for (std::int64_t key : found) out[count[first_of(key)]++] = key;
+  for (std::size_t lo = 0, hi = 0; lo < out.size(); lo = hi) {
+    const int i = first_of(out[lo]);
+    for (hi = lo + 1; hi < out.size() && first_of(out[hi]) == i; ++hi) {
+      const std::int64_t v = out[hi];
+      std::size_t b = hi;
+      for (; b > lo && v < out[b - 1]; --b) out[b] = out[b - 1];
+      out[b] = v;
+    }
+  }
 }
 
 /// Sets parafoil i's terrain hold-off for a margin found at (x, y): of a few
@@ -218,11 +278,16 @@ State initial_state(const Model& m) {
   s.pair_keys.reserve(max_pairs);
   s.event_keys.reserve(2 * static_cast<std::size_t>(max_pairs));
   s.flagged.reserve(max_pairs);
-  s.by_x.reserve(n);
+  s.sweep_separate.order.reserve(n);
+  s.sweep_events.order.reserve(n);
+  s.bucket_count.assign(n + 1, 0);
+  s.pair_found.reserve(max_pairs);
   s.event_x_m.resize(n);
   s.event_y_m.resize(n);
+  s.event_z_m.resize(n);
   s.pair_masks.resize(2 * static_cast<std::size_t>(lanes::padded(max_pairs)));
   s.pair_p.resize(3 * static_cast<std::size_t>(n));
+  s.pair_slack_m.assign(n, 0.0);
   s.pair_v.resize(3 * static_cast<std::size_t>(n));
   s.pair_out.resize(3 * static_cast<std::size_t>(n));
   s.pair_scratch.resize(9 * static_cast<std::size_t>(lanes::padded(max_pairs)));
@@ -353,10 +418,9 @@ void separate(const Model& m, State& s) {
   const FormationParams& F = m.sc.formation;
   // Two parafoils are in reach of each other's push when within the cut-off
   // plus their closing speed times the look-ahead; the closing speed is at
-  // most twice the largest deviation from the mean velocity. A pair out of
-  // reach contributes nothing (lanes::PairIo), so leaving it out changes no
-  // bit; the margin keeps a pair the push's own test would keep.
-  double reach_m = std::numeric_limits<double>::max();
+  // most the sum of their deviations from the mean velocity. A pair out of
+  // reach contributes nothing (lanes::PairIo), so leaving it out changes no bit.
+  double reach_m = std::numeric_limits<double>::max(), max_slack_m = 0.0;
   if (n > m.all_pairs_up_to) {
     double mx = 0.0, my = 0.0, mz = 0.0;
     int up = 0;
@@ -372,21 +436,20 @@ void separate(const Model& m, State& s) {
       my /= up;
       mz /= up;
     }
-    double dev_sq = 0.0;
     for (int i = 0; i < n; ++i) {
-      if (!s.airborne[i]) continue;
       const double ex = s.pair_v[i] - mx, ey = s.pair_v[n + i] - my, ez = s.pair_v[2 * n + i] - mz;
-      dev_sq = std::max(dev_sq, ex * ex + ey * ey + ez * ez);
+      s.pair_slack_m[i] = s.airborne[i] ? std::sqrt(ex * ex + ey * ey + ez * ez) * F.separation_lookahead_s : 0.0;
+      max_slack_m = std::max(max_slack_m, s.pair_slack_m[i]);
     }
-    const double reach = F.repulsion_cutoff_m + 2.0 * std::sqrt(dev_sq) * F.separation_lookahead_s;
-    if (std::isfinite(reach)) reach_m = reach * (1.0 + 1e-6) + 1e-3;
+    if (std::isfinite(F.repulsion_cutoff_m + 2.0 * max_slack_m)) reach_m = F.repulsion_cutoff_m;
   }
-  near_pairs(m, s, s.pair_p.data(), s.pair_p.data() + n, reach_m, s.pair_keys);
+  near_pairs(m, s, s.pair_p.data(), s.pair_p.data() + n, s.pair_p.data() + 2 * n, reach_m, s.pair_slack_m.data(),
+             max_slack_m, s.sweep_separate, s.pair_keys);
   s.pair_first.clear();
   s.pair_second.clear();
   for (std::int64_t key : s.pair_keys) {
-    s.pair_first.push_back(static_cast<std::int32_t>(key / n));
-    s.pair_second.push_back(static_cast<std::int32_t>(key % n));
+    s.pair_first.push_back(first_of(key));
+    s.pair_second.push_back(second_of(key));
   }
   lanes::PairIo io;
   io.n_parafoils = n;
@@ -619,21 +682,23 @@ void events(const Model& m, State& s) {
   // the collision) distance, and pairs flagged at their last step so that the
   // flag is cleared: the rest change nothing. The margin covers rounding.
   const double level_sq = std::max({s.min_separation_sq_m2, m.near_miss_sq_m2, m.collision_sq_m2});
-  const double reach_m = std::isfinite(level_sq) ? std::sqrt(level_sq) * (1.0 + 1e-6) + 1e-3
-                                                 : std::numeric_limits<double>::max();
+  const double reach_m = std::isfinite(level_sq) ? std::sqrt(level_sq) : std::numeric_limits<double>::max();
   const bool sweep = n > m.all_pairs_up_to;
   if (sweep) {
     for (int i = 0; i < n; ++i) {
       s.event_x_m[i] = s.pos_m[i].x();
       s.event_y_m[i] = s.pos_m[i].y();
+      s.event_z_m[i] = s.pos_m[i].z();
     }
   }
-  near_pairs(m, s, s.event_x_m.data(), s.event_y_m.data(), reach_m, s.event_keys);
+  near_pairs(m, s, s.event_x_m.data(), s.event_y_m.data(), s.event_z_m.data(), reach_m, nullptr, 0.0, s.sweep_events,
+             s.event_keys);
   if (sweep && !s.flagged.empty()) {
     std::size_t keep = 0;
     for (std::int64_t key : s.flagged) {
-      const int i = static_cast<int>(key / n), j = static_cast<int>(key % n);
-      if (!s.in_collision[key] && !s.in_near[key]) continue;  // cleared at its last step
+      const int i = first_of(key), j = second_of(key);
+      const std::size_t ij = static_cast<std::size_t>(i) * n + j;
+      if (!s.in_collision[ij] && !s.in_near[ij]) continue;  // cleared at its last step
       if (!s.airborne[i] || !s.airborne[j]) continue;  // a landed pair keeps its flags, as it is never looked at again
       s.event_keys.push_back(key);
       s.flagged[keep++] = key;
@@ -643,7 +708,7 @@ void events(const Model& m, State& s) {
     s.event_keys.erase(std::unique(s.event_keys.begin(), s.event_keys.end()), s.event_keys.end());
   }
   for (std::int64_t key : s.event_keys) {
-    const int i = static_cast<int>(key / n), j = static_cast<int>(key % n);
+    const int i = first_of(key), j = second_of(key);
     const double d2 = (s.pos_m[i] - s.pos_m[j]).squaredNorm();
     if (d2 < s.min_separation_sq_m2) {
       s.min_separation_sq_m2 = d2;
@@ -651,7 +716,7 @@ void events(const Model& m, State& s) {
       r.min_separation_pair = {i, j};
       r.min_separation_time_s = s.t_s + m.dt_s;
     }
-    const std::size_t ij = static_cast<std::size_t>(key);
+    const std::size_t ij = static_cast<std::size_t>(i) * n + j;
     const bool coll = d2 < m.collision_sq_m2, near = d2 < m.near_miss_sq_m2;
     if (coll && !s.in_collision[ij]) ++r.collision_events;
     if (near && !s.in_near[ij]) ++r.near_miss_events;

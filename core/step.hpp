@@ -116,12 +116,20 @@ struct State {
   std::vector<std::int64_t> active;   ///< −1 airborne, 0 not (np)
   std::vector<double> act_in;         ///< the actuation's seven input columns (np each)
   std::vector<double> pair_p, pair_v, pair_out, pair_scratch;
+  std::vector<double> pair_slack_m;  ///< deviation from the mean velocity × look-ahead [m]
   std::vector<std::int64_t> pair_masks;
   std::vector<std::int32_t> pair_first, pair_second;
-  std::vector<std::int64_t> pair_keys, event_keys;  ///< pairs looked at, as i·n + j
+  std::vector<std::int64_t> pair_keys, event_keys;  ///< pairs looked at, (i << 32) | j
   std::vector<std::int64_t> flagged;  ///< pairs within the near-miss distance at their last step
-  std::vector<int> by_x;
-  std::vector<double> event_x_m, event_y_m;
+  /// The neighbour search's sweep: its axis, and the airborne parafoils in order along it.
+  struct Sweep {
+    bool along_y = false;
+    std::vector<int> order;
+  };
+  Sweep sweep_separate, sweep_events;
+  std::vector<int> bucket_count;                ///< n + 1, the neighbour search's counting sort
+  std::vector<std::int64_t> pair_found;         ///< the neighbour search's pairs before sorting
+  std::vector<double> event_x_m, event_y_m, event_z_m;
 
   // ---- the terrain test's hold-off (integrate) ----------------------------
   // The margin left [m], the bound's slope near where it was found [m/m], and
