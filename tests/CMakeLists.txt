@@ -70,3 +70,9 @@ foreach(isa generic avx2 avx512)
     COMMAND_EXPAND_LISTS)
   set_tests_properties(lanes.${isa}_object_exports_only_its_kernel_table PROPERTIES LABELS unit)
 endforeach()
+
+# docs/model.md's map from each equation to its function names only functions
+# and files that exist.
+add_test(NAME docs.model_map_names_real_functions
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_model_map.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(docs.model_map_names_real_functions PROPERTIES LABELS unit)
