@@ -5,6 +5,7 @@
 // Names carry their unit: _m, _s, _mps, _mps2, _rad, _rad_s, _deg.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -156,6 +157,36 @@ struct EnergyParams {
   double light_wind_mps = 2.0;              ///< below this the final may be flown on any heading clear of terrain
   double final_heading_tolerance_rad = 1.0472;  ///< otherwise at most this far from into-wind (60°)
 };
+
+/// The name a configuration file and a record use for each value of a
+/// choice, in one place: the config reader accepts exactly these names and
+/// the record writer writes them. A new gust model, guidance mode or the like
+/// is a new enum value and a new row here (docs/extending.md).
+template <class E>
+struct Named {
+  const char* name;
+  E value;
+};
+inline constexpr Named<ObstacleModel> kObstacleModels[] = {{"contour", ObstacleModel::contour},
+                                                           {"cylinder", ObstacleModel::cylinder}};
+inline constexpr Named<ShearModel> kShearModels[] = {{"none", ShearModel::none}, {"log", ShearModel::log}};
+inline constexpr Named<GustModelKind> kGustModels[] = {
+    {"none", GustModelKind::none}, {"paper", GustModelKind::paper}, {"dryden", GustModelKind::dryden}};
+inline constexpr Named<GustField> kGustFields[] = {{"shared", GustField::shared},
+                                                   {"independent", GustField::independent}};
+inline constexpr Named<WindEstimate> kWindEstimates[] = {
+    {"truth", WindEstimate::truth}, {"mean", WindEstimate::mean}, {"lowpass", WindEstimate::lowpass}};
+inline constexpr Named<GuidanceMode> kGuidanceModes[] = {{"svv", GuidanceMode::svv}, {"apf", GuidanceMode::apf}};
+inline constexpr Named<EnergyMode> kEnergyModes[] = {{"homing", EnergyMode::homing},
+                                                     {"loiter_final", EnergyMode::loiter_final}};
+
+/// The name of `value` in `table` ("?" if it has none).
+template <class E, std::size_t N>
+constexpr const char* name_of(const Named<E> (&table)[N], E value) {
+  for (const Named<E>& row : table)
+    if (row.value == value) return row.name;
+  return "?";
+}
 
 /// Everything about a drop that does not change between Monte Carlo runs.
 struct Scenario {
