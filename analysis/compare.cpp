@@ -14,6 +14,7 @@
 
 #include "analysis/stats.hpp"
 #include "montecarlo/record.hpp"
+#include "montecarlo/record_fields.hpp"
 
 namespace fs = std::filesystem;
 
@@ -22,51 +23,31 @@ namespace pfmc {
 using nlohmann::json;
 
 const std::vector<MetricSpec>& compared_metrics() {
-  static const std::vector<MetricSpec> m = {
-      {"min_separation_m", false},      {"landing_error_mean_m", true}, {"landing_error_max_m", true},
-      {"final_formation_error_m", true}, {"formation_rms_error_m", true}, {"min_terrain_clearance_m", false},
-      {"flight_time_s", true}};
+  static const std::vector<MetricSpec> m = [] {
+    std::vector<MetricSpec> out;
+    for (const RecordField* f : directed_metrics()) out.push_back({std::string(f->name), f->better == Better::lower});
+    return out;
+  }();
   return m;
 }
 
 const std::vector<MetricSpec>& compared_events() {
-  static const std::vector<MetricSpec> e = {
-      {"collision", true}, {"near_miss", true}, {"terrain_strike", true}, {"mission_success", false}};
+  static const std::vector<MetricSpec> e = [] {
+    std::vector<MetricSpec> out;
+    for (const RecordEvent& ev : record_events()) out.push_back({std::string(ev.name), ev.occurrence_is_bad});
+    return out;
+  }();
   return e;
 }
 
 namespace {
 
-double num(const json& j) { return j.is_number() ? j.get<double>() : std::nan(""); }
-
 void add_record(Setting& s, const json& r) {
   s.runs.push_back(r["run"].get<std::uint64_t>());
-  const json& le = r["landing_error_m"];
-  double sum = 0.0, mx = std::nan("");
-  int n = 0;
-  for (const auto& e : le) {
-    const double v = num(e);
-    if (std::isnan(v)) continue;
-    sum += v;
-    ++n;
-    mx = std::isnan(mx) ? v : std::max(mx, v);
-  }
-  const std::map<std::string, double> values = {
-      {"min_separation_m", num(r["min_separation_m"])},
-      {"landing_error_mean_m", n ? sum / n : std::nan("")},
-      {"landing_error_max_m", mx},
-      {"final_formation_error_m", num(r["final_formation_error_m"])},
-      {"formation_rms_error_m", num(r["formation_rms_error_m"])},
-      {"min_terrain_clearance_m", num(r["min_terrain_clearance_m"])},
-      {"flight_time_s", num(r["flight_time_s"])}};
-  for (std::size_t m = 0; m < compared_metrics().size(); ++m) s.metric[m].push_back(values.at(compared_metrics()[m].name));
-  const std::string st = r.value("status", "");
-  const bool collided = r.value("collision_events", 0) > 0;
-  const std::map<std::string, char> ev = {{"collision", collided},
-                                          {"near_miss", r.value("near_miss_events", 0) > 0},
-                                          {"terrain_strike", st == "terrain_strike"},
-                                          {"mission_success", st == "landed" && !collided}};
-  for (std::size_t e = 0; e < compared_events().size(); ++e) s.event[e].push_back(ev.at(compared_events()[e].name));
+  for (std::size_t m = 0; m < compared_metrics().size(); ++m)
+    s.metric[m].push_back(metric_value(*find_record_field(compared_metrics()[m].name), r));
+  for (std::size_t e = 0; e < compared_events().size(); ++e)
+    s.event[e].push_back(find_record_event(compared_events()[e].name)->occurred(r));
 }
 
 /// Values of two settings matched by run index (paired) where both are finite.

@@ -21,13 +21,15 @@ struct Setting {
   std::vector<std::vector<char>> event;               ///< [event][k]
 };
 
-/// The continuous metrics compared, and whether lower is better.
+/// A compared metric or event and its direction.
 struct MetricSpec {
-  const char* name;
-  bool lower_is_better;
+  std::string name;
+  bool lower_is_better;  ///< for an event: an occurrence is bad
 };
+/// The continuous metrics compared: every per-run metric of the table of
+/// record fields with a direction (montecarlo/record_fields.hpp), in table order.
 const std::vector<MetricSpec>& compared_metrics();
-/// The binary outcomes compared, and whether an occurrence is bad.
+/// The binary outcomes compared: every event of the table, in table order.
 const std::vector<MetricSpec>& compared_events();
 
 /// Reads every case (or only `only_case`) of a campaign directory.

@@ -12,6 +12,7 @@
 
 #include "analysis/stats.hpp"
 #include "montecarlo/record.hpp"
+#include "montecarlo/record_fields.hpp"
 
 namespace fs = std::filesystem;
 
@@ -23,13 +24,18 @@ namespace {
 
 double num(const json& j) { return j.is_number() ? j.get<double>() : std::nan(""); }
 
-/// Everything a case's report needs, a few scalars per record.
+/// The per-parafoil field whose pooled values give the CEP.
+constexpr const char* kLandingError = "landing_error_m";
+
+/// Everything a case's report needs, a few scalars per record. What is
+/// summarised comes from the table of record fields (montecarlo/record_fields.hpp).
 struct CaseAcc {
   std::map<std::string, std::int64_t> status;
-  std::map<std::string, std::vector<double>> metric;  // per record
-  std::vector<std::vector<double>> per_parafoil;      // landing error per parafoil
+  std::map<std::string, std::vector<double>> metric;  // per-run metric → value per record
+  std::map<std::string, std::vector<std::vector<double>>> per_parafoil;  // per-parafoil field → [parafoil][record]
   std::vector<double> radial;                         // all landing errors pooled (for CEP)
-  std::int64_t records = 0, collision = 0, near_miss = 0, strike = 0, timeout = 0, failure = 0, success = 0;
+  std::map<std::string, std::int64_t> events;         // event → records with it
+  std::int64_t records = 0;
   struct Worst {
     double value;
     std::uint64_t run;
@@ -38,36 +44,25 @@ struct CaseAcc {
 
   void add(const json& r) {
     ++records;
-    const std::string st = r.value("status", "unknown");
-    ++status[st];
-    const bool collided = r.value("collision_events", 0) > 0;
-    collision += collided;
-    near_miss += r.value("near_miss_events", 0) > 0;
-    strike += st == "terrain_strike";
-    timeout += st == "timeout";
-    failure += st == "numerical_failure";
-    success += st == "landed" && !collided;
-    for (const char* k : {"min_separation_m", "min_terrain_clearance_m", "formation_rms_error_m", "final_formation_error_m",
-                          "flight_time_s", "max_bank_deg"})
-      metric[k].push_back(r.contains(k) ? num(r[k]) : std::nan(""));
-    const json& le = r["landing_error_m"];
-    double sum = 0.0, mx = std::nan("");
-    int cnt = 0;
-    if (per_parafoil.size() < le.size()) per_parafoil.resize(le.size());
-    for (std::size_t i = 0; i < le.size(); ++i) {
-      const double e = num(le[i]);
-      per_parafoil[i].push_back(e);
-      if (std::isnan(e)) continue;
-      radial.push_back(e);
-      sum += e;
-      ++cnt;
-      mx = std::isnan(mx) ? e : std::max(mx, e);
+    ++status[r.value("status", "unknown")];
+    for (const RecordEvent& e : record_events()) events[std::string(e.name)] += e.occurred(r);
+    for (const RecordField* f : summarised_metrics()) metric[std::string(f->name)].push_back(metric_value(*f, r));
+    for (const RecordField& f : record_fields()) {
+      if (f.summarised != Summarised::per_parafoil) continue;
+      const std::string key(f.name);
+      const auto it = r.find(key);
+      if (it == r.end() || !it->is_array()) continue;
+      auto& pp = per_parafoil[key];
+      if (pp.size() < it->size()) pp.resize(it->size());
+      for (std::size_t i = 0; i < it->size(); ++i) {
+        const double e = num((*it)[i]);
+        pp[i].push_back(e);
+        if (key == kLandingError && !std::isnan(e)) radial.push_back(e);
+      }
     }
-    metric["landing_error_mean_m"].push_back(cnt ? sum / cnt : std::nan(""));
-    metric["landing_error_max_m"].push_back(mx);
     const std::uint64_t run = r.value("run", std::uint64_t{0});
-    by_separation.push_back({num(r["min_separation_m"]), run});
-    by_landing.push_back({mx, run});
+    by_separation.push_back({metric["min_separation_m"].back(), run});
+    by_landing.push_back({metric["landing_error_max_m"].back(), run});
   }
 };
 
@@ -103,15 +98,15 @@ json case_json(const CaseAcc& a, const std::string& dir, const std::string& name
   c["status_counts"] = a.status;
   json m;
   for (const auto& [k, v] : a.metric) m[k] = summary_json(summarize(v));
-  for (std::size_t i = 0; i < a.per_parafoil.size(); ++i)
-    m["landing_error_p" + std::to_string(i) + "_m"] = summary_json(summarize(a.per_parafoil[i]));
+  for (const auto& [k, pp] : a.per_parafoil)
+    for (std::size_t i = 0; i < pp.size(); ++i) m[per_parafoil_key(*find_record_field(k), i)] = summary_json(summarize(pp[i]));
   c["metrics"] = m;
-  c["probabilities"] = {{"collision", proportion_json(a.collision, a.records)},
-                        {"near_miss", proportion_json(a.near_miss, a.records)},
-                        {"terrain_strike", proportion_json(a.strike, a.records)},
-                        {"timeout", proportion_json(a.timeout, a.records)},
-                        {"numerical_failure", proportion_json(a.failure, a.records)},
-                        {"mission_success", proportion_json(a.success, a.records)}};
+  json p = json::object();
+  for (const RecordEvent& e : record_events()) {
+    const auto it = a.events.find(std::string(e.name));
+    p[std::string(e.name)] = proportion_json(it == a.events.end() ? 0 : it->second, a.records);
+  }
+  c["probabilities"] = p;
   // CEP: percentiles of the pooled radial errors, with distribution-free
   // order-statistic intervals. Parafoils of one run are not independent, so
   // the intervals are somewhat narrow; docs/report-schema.md says so.

@@ -7,6 +7,7 @@ add_custom_target(pfmc_version
 add_library(pfmc_montecarlo
   config.cpp
   record.cpp
+  record_fields.cpp
   dispersion.cpp
   campaign.cpp
   sweep.cpp

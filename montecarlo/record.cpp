@@ -9,44 +9,17 @@
 #include <boost/version.hpp>
 #include <oneapi/tbb/version.h>
 
+#include "montecarlo/record_fields.hpp"
 #include "montecarlo/version.hpp"
 
 namespace pfmc {
 
 using nlohmann::json;
 
-namespace {
-json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
-}  // namespace
-
 json record_json(const RunResult& r) {
   json j;
-  j["status"] = status_name(r.status);
-  json le = json::array(), ps = json::array(), td = json::array(), tt = json::array();
-  for (std::size_t i = 0; i < r.parafoil_status.size(); ++i) {
-    le.push_back(num(r.landing_error_m[i]));
-    ps.push_back(status_name(r.parafoil_status[i]));
-    const Vec3& p = r.touchdown_m[i];
-    td.push_back(std::isfinite(p.x()) ? json::array({p.x(), p.y(), p.z()}) : json(nullptr));
-    tt.push_back(num(r.touchdown_time_s[i]));
-  }
-  j["landing_error_m"] = le;
-  j["parafoil_status"] = ps;
-  j["touchdown_m"] = td;
-  j["touchdown_time_s"] = tt;
-  j["min_separation_m"] = num(r.min_separation_m);
-  j["min_separation_pair"] = r.min_separation_pair[0] < 0 ? json(nullptr) : json::array({r.min_separation_pair[0], r.min_separation_pair[1]});
-  j["min_separation_time_s"] = num(r.min_separation_time_s);
-  j["collision_events"] = r.collision_events;
-  j["near_miss_events"] = r.near_miss_events;
-  j["min_terrain_clearance_m"] = num(r.min_terrain_clearance_m);
-  j["formation_rms_error_m"] = num(r.formation_rms_error_m);
-  j["final_formation_error_m"] = num(r.final_formation_error_m);
-  j["formed_time_s"] = num(r.formed_time_s);
-  j["max_bank_deg"] = num(r.max_bank_deg);
-  j["flight_time_s"] = num(r.flight_time_s);
-  j["steps"] = r.steps;
-  j["avoidance_steps_per_peak"] = r.avoidance_steps_per_peak;
+  for (const RecordField& f : record_fields())
+    if (f.origin == FieldOrigin::result) j[std::string(f.name)] = f.write(r);
   return j;
 }
 

@@ -1,4 +1,4 @@
-// The run record in JSON (docs/model.md §10 key names) and the provenance object
+// The run record in JSON (its fields: montecarlo/record_fields.hpp) and the provenance object
 // every JSON output carries.
 #pragma once
 
@@ -10,7 +10,8 @@
 
 namespace pfmc {
 
-/// The run record with the keys of docs/model.md §10. NaN becomes null.
+/// The result part of a run record: every field of the table
+/// (montecarlo/record_fields.hpp) that comes from the RunResult. NaN becomes null.
 nlohmann::json record_json(const RunResult& r);
 
 /// Writes `text` to `path` through a temporary name in the same folder and a

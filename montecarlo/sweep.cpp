@@ -4,6 +4,7 @@
 
 #include "montecarlo/config.hpp"
 #include "montecarlo/json_reader.hpp"
+#include "montecarlo/record_fields.hpp"
 
 namespace fs = std::filesystem;
 
@@ -21,6 +22,18 @@ std::string value_text(const json& v) {
   std::string s = v.dump();
   for (char& c : s)
     if (c == '"' || c == ' ' || c == '/') c = '_';
+  return s;
+}
+
+std::string objective_events() {
+  std::string s;
+  for (const RecordEvent& e : record_events()) s += (s.empty() ? "" : ", ") + std::string(e.name);
+  return s;
+}
+
+std::string objective_metrics() {
+  std::string s;
+  for (const RecordField* f : directed_metrics()) s += (s.empty() ? "" : ", ") + std::string(f->name);
   return s;
 }
 
@@ -126,21 +139,19 @@ Sweep load_sweep(const std::string& path) {
       const auto colon = o.find(':');
       ob.name = o.substr(0, colon);
       ob.statistic = colon == std::string::npos ? "" : o.substr(colon + 1);
-      const bool is_event = ob.name == "collision" || ob.name == "near_miss" || ob.name == "terrain_strike" ||
-                            ob.name == "timeout" || ob.name == "mission_success";
+      // Events and metrics come from the table of record fields: a metric
+      // ranks if it has a direction (compare tests the same ones).
+      const RecordEvent* event = find_record_event(ob.name);
+      const RecordField* metric = find_record_field(ob.name);
+      const bool is_event = event != nullptr;
+      const bool metric_ok = metric && metric->summarised == Summarised::per_run && metric->better != Better::none;
       const bool stat_ok = ob.statistic == "mean" || ob.statistic == "p50" || ob.statistic == "p95" || ob.statistic == "p99" ||
                            ob.statistic == "max" || ob.statistic == "min" || ob.statistic == "p05";
-      static const char* const kMetrics[] = {"min_separation_m", "landing_error_mean_m", "landing_error_max_m",
-                                             "final_formation_error_m", "formation_rms_error_m", "min_terrain_clearance_m",
-                                             "flight_time_s", "max_bank_deg"};
-      bool metric_ok = false;
-      for (const char* m : kMetrics) metric_ok = metric_ok || ob.name == m;
       if (is_event != ob.statistic.empty() || (!is_event && (!stat_ok || !metric_ok)))
-        rd.fail(ptr, "an event (collision, near_miss, terrain_strike, timeout, mission_success) or metric:statistic "
-                     "(metrics min_separation_m, landing_error_mean_m, landing_error_max_m, final_formation_error_m, "
-                     "formation_rms_error_m, min_terrain_clearance_m, flight_time_s, max_bank_deg; statistics mean, min, "
-                     "p05, p50, p95, p99, max)", show(objective[k]));
-      ob.higher_is_better = ob.name == "mission_success" || ob.name == "min_separation_m" || ob.name == "min_terrain_clearance_m";
+        rd.fail(ptr, "an event (" + objective_events() + ") or metric:statistic (metrics " + objective_metrics() +
+                         "; statistics mean, min, p05, p50, p95, p99, max)",
+                show(objective[k]));
+      ob.higher_is_better = is_event ? !event->occurrence_is_bad : metric_ok && metric->better == Better::higher;
       sw.objective.push_back(ob);
     }
   if (!problems.empty()) throw ConfigError(problems);

@@ -59,6 +59,7 @@ add_dependencies(test_campaign pfmc)
 pfmc_test(test_stats LABELS unit)
 pfmc_test(test_compare LABELS statistics)
 add_dependencies(test_compare pfmc)
+pfmc_test(test_record_fields LABELS campaign)
 
 # Each kernel object defines nothing global but its kernel table: no inline
 # function, template or static constructor compiled for a wider instruction
