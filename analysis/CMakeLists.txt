@@ -2,6 +2,7 @@ add_library(pfmc_analysis
   stats.cpp
   report.cpp
   compare.cpp
+  sweep_report.cpp
 )
 add_library(pfmc::analysis ALIAS pfmc_analysis)
 target_include_directories(pfmc_analysis PUBLIC ${PROJECT_SOURCE_DIR})

@@ -13,6 +13,7 @@
 #include <boost/math/distributions/students_t.hpp>
 
 #include "analysis/stats.hpp"
+#include "montecarlo/error.hpp"
 #include "montecarlo/record.hpp"
 #include "montecarlo/record_fields.hpp"
 
@@ -129,14 +130,14 @@ std::string verdict(double diff, double p_adj, double alpha, bool lower_is_bette
 std::vector<Setting> load_settings(const std::string& dir, const std::string& only_case) {
   const fs::path file = fs::path(dir) / "runs.jsonl";
   std::ifstream f(file, std::ios::binary);
-  if (!f) throw std::runtime_error(file.string() + ": cannot be read (is " + dir + " a campaign output directory?)");
+  if (!f) throw Error(ErrorKind::bad_input, file.string() + ": cannot be read (is " + dir + " a campaign output directory?)");
   std::string line;
   json header;
   try {
     if (!std::getline(f, line)) throw std::runtime_error("empty");
     header = json::parse(line);
   } catch (const std::exception&) {
-    throw std::runtime_error(file.string() + ": the first line is not a runs header");
+    throw Error(ErrorKind::bad_input, file.string() + ": the first line is not a runs header");
   }
   std::vector<Setting> out;
   std::map<std::string, std::size_t> index;
@@ -154,7 +155,7 @@ std::vector<Setting> load_settings(const std::string& dir, const std::string& on
     index[name] = out.size();
     out.push_back(std::move(s));
   }
-  if (out.empty()) throw std::runtime_error(file.string() + ": no case named \"" + only_case + "\"");
+  if (out.empty()) throw Error(ErrorKind::bad_input, file.string() + ": no case named \"" + only_case + "\"");
   std::size_t lineno = 1;
   while (std::getline(f, line)) {
     ++lineno;
@@ -164,7 +165,7 @@ std::vector<Setting> load_settings(const std::string& dir, const std::string& on
       r = json::parse(line);
     } catch (const json::exception&) {
       if (f.peek() == EOF) break;  // a torn last line of a running or killed campaign
-      throw std::runtime_error(file.string() + ":" + std::to_string(lineno) + ": not JSON");
+      throw Error(ErrorKind::bad_input, file.string() + ":" + std::to_string(lineno) + ": not JSON");
     }
     const auto it = index.find(r["case"].get<std::string>());
     if (it != index.end()) add_record(out[it->second], r);
@@ -173,7 +174,7 @@ std::vector<Setting> load_settings(const std::string& dir, const std::string& on
 }
 
 json compare_settings(const std::vector<Setting>& settings, const CompareOptions& opt) {
-  if (settings.size() < 2) throw std::runtime_error("compare needs at least two settings");
+  if (settings.size() < 2) throw Error(ErrorKind::bad_input, "compare needs at least two settings");
   const Setting& base = settings[0];
   json comps = json::array();
   // Raw p-values per metric/event across comparisons, for Holm.

@@ -33,7 +33,7 @@ const std::vector<MetricSpec>& compared_metrics();
 const std::vector<MetricSpec>& compared_events();
 
 /// Reads every case (or only `only_case`) of a campaign directory.
-/// Throws std::runtime_error naming the file on a missing or malformed runs.jsonl.
+/// Throws Error (kind bad_input) naming the file on a missing or malformed runs.jsonl.
 std::vector<Setting> load_settings(const std::string& dir, const std::string& only_case);
 
 struct CompareOptions {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "analysis/stats.hpp"
+#include "montecarlo/error.hpp"
 #include "montecarlo/record.hpp"
 #include "montecarlo/record_fields.hpp"
 
@@ -228,9 +229,9 @@ std::string markdown(const json& rep, const fs::path& dir) {
 json build_report(const std::string& dir, const ExecutionInfo& exec) {
   const fs::path file = fs::path(dir) / "runs.jsonl";
   std::ifstream f(file, std::ios::binary);
-  if (!f) throw std::runtime_error("cannot read " + file.string());
+  if (!f) throw Error(ErrorKind::runtime, "cannot read " + file.string());
   std::string line;
-  if (!std::getline(f, line)) throw std::runtime_error(file.string() + ": empty");
+  if (!std::getline(f, line)) throw Error(ErrorKind::runtime, file.string() + ": empty");
   const json header = json::parse(line);
   std::vector<std::string> order;
   for (const auto& c : header["cases"]) order.push_back(c.get<std::string>());

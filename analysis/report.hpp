@@ -19,7 +19,7 @@ struct ExecutionInfo {
   std::string step_loop_isa;         ///< instruction set of the step loop's lanes (core/lanes.hpp)
 };
 
-/// Reads dir/runs.jsonl and returns the report. Throws std::runtime_error if
+/// Reads dir/runs.jsonl and returns the report. Throws Error (kind runtime) if
 /// the file cannot be read.
 nlohmann::json build_report(const std::string& dir, const ExecutionInfo& exec);
 

@@ -1,4 +1,4 @@
-add_executable(pfmc main.cpp)
+add_executable(pfmc main.cpp process.cpp)
 target_link_libraries(pfmc PRIVATE pfmc::analysis CLI11::CLI11 pfmc_warnings)
 # Where analysis/plots.py lives, for the figures.
 target_compile_definitions(pfmc PRIVATE PFMC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

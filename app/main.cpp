@@ -1,6 +1,7 @@
 // The pfmc command-line program (README.md, Commands). Exit codes: 0 success, 1 a
-// failure at run time, 2 bad input or usage, 3 a campaign over its failure
-// budget.
+// failure at run time (figures that fail to draw included), 2 bad input or
+// usage, 3 a campaign over its failure budget. The verbs throw pfmc::Error;
+// main maps its kind to the code in one place.
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -22,6 +23,9 @@
 #include "analysis/compare.hpp"
 #include "analysis/report.hpp"
 #include "analysis/stats.hpp"
+#include "analysis/sweep_report.hpp"
+#include "app/process.hpp"
+#include "montecarlo/error.hpp"
 #include "montecarlo/sweep.hpp"
 #include "core/lanes.hpp"
 #include "core/simulate.hpp"
@@ -38,6 +42,24 @@ constexpr int kExitOk = 0;
 constexpr int kExitRuntime = 1;
 constexpr int kExitBadInput = 2;
 constexpr int kExitFailureBudget = 3;
+
+/// The one mapping from an error to what is said and the exit code. A
+/// ConfigError says each of its problems on a line of its own; an exception
+/// that is not a pfmc::Error is a failure at run time.
+int report_error(const std::exception& e) {
+  if (const auto* c = dynamic_cast<const pfmc::ConfigError*>(&e))
+    for (const auto& p : c->problems()) std::cerr << "error: " << p.message() << "\n";
+  else
+    std::cerr << "error: " << e.what() << "\n";
+  const auto* pe = dynamic_cast<const pfmc::Error*>(&e);
+  if (pe && !pe->note().empty()) std::cerr << pe->note() << "\n";
+  if (!pe) return kExitRuntime;
+  switch (pe->kind()) {
+    case pfmc::ErrorKind::bad_input: return kExitBadInput;
+    case pfmc::ErrorKind::runtime: return kExitRuntime;
+  }
+  return kExitRuntime;
+}
 
 void write_atomic(const fs::path& path, const std::string& content) { pfmc::write_file_atomic(path.string(), content); }
 
@@ -66,9 +88,8 @@ class CsvTrajectory final : public pfmc::StepObserver {
   std::string out_;
 };
 
-void print_problems(const pfmc::ConfigError& e) {
-  for (const auto& p : e.problems()) std::cerr << "error: " << p.message() << "\n";
-}
+/// Bad input: an Error of kind bad_input (exit 2).
+[[noreturn]] void bad_input(const std::string& what) { throw pfmc::Error(pfmc::ErrorKind::bad_input, what); }
 
 int cmd_validate(const std::string& file) {
   try {
@@ -91,10 +112,9 @@ int cmd_validate(const std::string& file) {
     std::cout << "ok: " << file << " is a valid scenario (" << sc.n_parafoils << " parafoils, "
               << sc.terrain.peaks.size() << " peaks)\n";
     return kExitOk;
-  } catch (const pfmc::ConfigError& e) {
-    print_problems(e);
-    std::cerr << file << ": " << e.problems().size() << " problem(s)\n";
-    return kExitBadInput;
+  } catch (pfmc::ConfigError& e) {
+    e.set_note(file + ": " + std::to_string(e.problems().size()) + " problem(s)");
+    throw;
   }
 }
 
@@ -107,28 +127,25 @@ std::string utc_now() {
 
 void make_figures(const std::string& mode, const std::string& dir);
 
-/// Runs a campaign's runner with the exit-code policy of README.md, Commands and
-/// fills in what the report says about this execution. Returns an exit code.
-int run_runner(const pfmc::Campaign& c, const std::string& out, const pfmc::RunnerOptions& opt, pfmc::RunnerResult& res,
-               pfmc::ExecutionInfo& ex) {
+/// Runs a campaign's runner and fills in what the report says about this execution.
+pfmc::RunnerResult run_runner(const pfmc::Campaign& c, const std::string& out, const pfmc::RunnerOptions& opt,
+                              pfmc::ExecutionInfo& ex) {
   ex.start_time_utc = utc_now();
-  try {
-    res = pfmc::run_campaign(c, out, opt);
-  } catch (const std::invalid_argument& e) {  // another configuration's file, or one not to clobber
-    std::cerr << "error: " << e.what() << "\n";
-    return kExitBadInput;
-  } catch (const pfmc::ConfigError& e) {
-    print_problems(e);
-    return kExitBadInput;
-  } catch (const std::runtime_error& e) {  // I/O at run time
-    std::cerr << "error: " << e.what() << "\n";
-    return kExitRuntime;
-  }
+  const pfmc::RunnerResult res = pfmc::run_campaign(c, out, opt);
   ex.threads = opt.threads > 0 ? opt.threads : static_cast<int>(std::thread::hardware_concurrency());
   ex.wall_time_s = res.wall_time_s;
   ex.runs_simulated = (res.runs_done - res.runs_resumed) * c.cases.size();
   ex.step_loop_isa = pfmc::lanes::isa_name(pfmc::lanes::kernels(pfmc::step_isa()).isa);
-  return kExitOk;
+  return res;
+}
+
+void check_threads(int threads) {
+  if (threads < 0) bad_input("--threads: expected 0 (all cores) or a positive count, got " + std::to_string(threads));
+}
+
+void refuse_existing_runs(const std::string& out, bool resume) {
+  if (!resume && fs::exists(fs::path(out) / "runs.jsonl"))
+    bad_input(out + "/runs.jsonl already exists: pass --resume to continue it, or choose another --out");
 }
 
 struct CampaignArgs {
@@ -139,42 +156,24 @@ struct CampaignArgs {
 };
 
 int cmd_campaign(const CampaignArgs& a) {
-  pfmc::Campaign c;
-  try {
-    c = pfmc::load_campaign(a.file);
-  } catch (const pfmc::ConfigError& e) {
-    print_problems(e);
-    return kExitBadInput;
-  }
-  if (a.threads < 0) {
-    std::cerr << "error: --threads: expected 0 (all cores) or a positive count, got " << a.threads << "\n";
-    return kExitBadInput;
-  }
+  const pfmc::Campaign c = pfmc::load_campaign(a.file);
+  check_threads(a.threads);
   const std::string out = a.out.empty() ? "reports/" + c.name : a.out;
   const std::uint64_t runs = a.runs ? a.runs : c.runs;
   if (a.dry_run) {
-    try {
-      pfmc::dry_run_campaign(c, out, runs);
-    } catch (const pfmc::ConfigError& e) {
-      print_problems(e);
-      return kExitBadInput;
-    }
+    pfmc::dry_run_campaign(c, out, runs);
     std::printf("%s: sampled inputs of %llu runs x %zu cases -> %s/inputs.jsonl\n", c.name.c_str(),
                 static_cast<unsigned long long>(runs), c.cases.size(), out.c_str());
     return kExitOk;
   }
-  if (!a.resume && fs::exists(fs::path(out) / "runs.jsonl")) {
-    std::cerr << "error: " << out << "/runs.jsonl already exists: pass --resume to continue it, or choose another --out\n";
-    return kExitBadInput;
-  }
+  refuse_existing_runs(out, a.resume);
   pfmc::RunnerOptions opt;
   opt.threads = a.threads;
   opt.resume = a.resume;
   opt.runs = runs;
   opt.progress = a.progress || ::isatty(2);
-  pfmc::RunnerResult res;
   pfmc::ExecutionInfo ex;
-  if (const int code = run_runner(c, out, opt, res, ex); code != kExitOk) return code;
+  const pfmc::RunnerResult res = run_runner(c, out, opt, ex);
   json rep = pfmc::build_report(out, ex);
   if (ex.runs_simulated == 0 && fs::exists(fs::path(out) / "report.json")) {
     // A resume that found nothing to do: the last execution that ran still describes the runs.
@@ -199,22 +198,15 @@ int cmd_campaign(const CampaignArgs& a) {
 }
 
 int cmd_replay(const std::string& dir, std::uint64_t run, const std::string& case_name, const std::string& out_arg) {
-  pfmc::Campaign c;
   const fs::path cfile = fs::path(dir) / "campaign.json";
-  try {
-    c = pfmc::parse_campaign(pfmc::read_json_file(cfile.string()), cfile.string(), dir);
-  } catch (const pfmc::ConfigError& e) {
-    print_problems(e);
-    return kExitBadInput;
-  }
+  const pfmc::Campaign c = pfmc::parse_campaign(pfmc::read_json_file(cfile.string()), cfile.string(), dir);
   std::size_t k = 0;
   if (!case_name.empty()) {
     while (k < c.cases.size() && c.cases[k].name != case_name) ++k;
     if (k == c.cases.size()) {
-      std::cerr << "error: --case: expected one of";
-      for (const auto& cc : c.cases) std::cerr << " " << cc.name;
-      std::cerr << ", got \"" << case_name << "\"\n";
-      return kExitBadInput;
+      std::string names;
+      for (const auto& cc : c.cases) names += " " + cc.name;
+      bad_input("--case: expected one of" + names + ", got \"" + case_name + "\"");
     }
   }
   const std::string out = out_arg.empty() ? (fs::path(dir) / ("replay_" + c.cases[k].name + "_" + std::to_string(run))).string() : out_arg;
@@ -232,21 +224,11 @@ int cmd_replay(const std::string& dir, std::uint64_t run, const std::string& cas
 }
 
 int cmd_simulate(const std::string& file, const std::string& gusts, std::uint64_t seed, const std::string& out_dir) {
-  json cfg;
-  pfmc::Scenario sc;
-  try {
-    cfg = pfmc::read_json_file(file);
-    sc = pfmc::parse_scenario(cfg, file);
-  } catch (const pfmc::ConfigError& e) {
-    print_problems(e);
-    return kExitBadInput;
-  }
+  json cfg = pfmc::read_json_file(file);
+  pfmc::Scenario sc = pfmc::parse_scenario(cfg, file);
   std::string level = "file";
   if (!gusts.empty()) {
-    if (!pfmc::is_gust_level(gusts)) {
-      std::cerr << "error: --gusts: expected one of none, mild, strong, got \"" << gusts << "\"\n";
-      return kExitBadInput;
-    }
+    if (!pfmc::is_gust_level(gusts)) bad_input("--gusts: expected one of none, mild, strong, got \"" + gusts + "\"");
     if (sc.gusts.model == pfmc::GustModelKind::none && gusts != "none") sc.gusts.model = pfmc::GustModelKind::paper;
     pfmc::apply_gust_level(sc.gusts, gusts);
     cfg["wind"]["gusts"]["level"] = gusts;
@@ -255,10 +237,7 @@ int cmd_simulate(const std::string& file, const std::string& gusts, std::uint64_
   }
   std::error_code ec;
   fs::create_directories(out_dir, ec);
-  if (ec || !fs::is_directory(out_dir)) {
-    std::cerr << "error: --out " << out_dir << ": cannot create the directory (" << ec.message() << ")\n";
-    return kExitBadInput;
-  }
+  if (ec || !fs::is_directory(out_dir)) bad_input("--out " + out_dir + ": cannot create the directory (" + ec.message() + ")");
 
   const pfmc::RunInputs inputs = pfmc::nominal_inputs(sc, seed);
   CsvTrajectory traj;
@@ -276,13 +255,8 @@ int cmd_simulate(const std::string& file, const std::string& gusts, std::uint64_
   prov["campaign_seed"] = seed;
   prov["threads"] = 1;
   summary["provenance"] = prov;
-  try {
-    write_atomic(fs::path(out_dir) / "trajectory.csv", traj.text());
-    write_atomic(fs::path(out_dir) / "summary.json", summary.dump(2) + "\n");
-  } catch (const std::exception& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return kExitRuntime;
-  }
+  write_atomic(fs::path(out_dir) / "trajectory.csv", traj.text());
+  write_atomic(fs::path(out_dir) / "summary.json", summary.dump(2) + "\n");
   std::printf("%s: %s, flight %.1f s, min separation %.2f m, collisions %d, landing error mean %.1f m -> %s\n",
               sc.name.c_str(), pfmc::status_name(r.status), r.flight_time_s, r.min_separation_m, r.collision_events,
               [&] {
@@ -296,19 +270,18 @@ int cmd_simulate(const std::string& file, const std::string& gusts, std::uint64_
   return kExitOk;
 }
 
-
-/// Runs analysis/plots.py (Debian's python3 with matplotlib) on a directory.
-/// Figures are optional: a missing interpreter is said clearly, not an error.
-void make_figures(const std::string& mode, const std::string& dir) {
+/// Runs analysis/plots.py (Debian's python3 with matplotlib) on a directory,
+/// without a shell. Figures are optional: no interpreter with matplotlib is
+/// said clearly and skipped; a script that fails is an Error (exit 1) naming
+/// the command and how it ended.
+void make_figures(const std::string& mode, const std::string& target) {
   const fs::path script = fs::path(PFMC_SOURCE_DIR) / "analysis" / "plots.py";
   std::string python;
-  for (const char* cand : {"/usr/bin/python3", "python3"}) {
-    const std::string probe = std::string(cand) + " -c 'import matplotlib' >/dev/null 2>&1";
-    if (std::system(probe.c_str()) == 0) {
+  for (const char* cand : {"/usr/bin/python3", "python3"})
+    if (pfmc::app::run_process({cand, "-c", "import matplotlib"}, true).ok()) {
       python = cand;
       break;
     }
-  }
   if (python.empty()) {
     std::fprintf(stderr, "figures skipped: no python3 with matplotlib (install python3-matplotlib; scripts/setup.sh does)\n");
     return;
@@ -317,8 +290,10 @@ void make_figures(const std::string& mode, const std::string& dir) {
     std::fprintf(stderr, "figures skipped: %s not found\n", script.string().c_str());
     return;
   }
-  const std::string cmd = python + " " + script.string() + " " + mode + " " + dir + " >/dev/null";
-  if (std::system(cmd.c_str()) != 0) std::fprintf(stderr, "figures: %s failed\n", cmd.c_str());
+  const std::vector<std::string> argv = {python, script.string(), mode, target};
+  const pfmc::app::ProcessStatus st = pfmc::app::run_process(argv, false);
+  if (!st.ok())
+    throw pfmc::Error(pfmc::ErrorKind::runtime, "figures: `" + pfmc::app::command_line(argv) + "` " + st.describe());
 }
 
 int cmd_report(const std::string& dir, bool figures) {
@@ -334,8 +309,9 @@ int cmd_report(const std::string& dir, bool figures) {
     if (figures) make_figures("campaign", dir);
     pfmc::write_report(dir, rep);
   }
-  if (figures && fs::exists(fs::path(dir) / "trajectory.csv")) make_figures("run", dir);
-  if (figures && fs::exists(fs::path(dir) / "comparison.json")) make_figures("compare", (fs::path(dir) / "comparison.json").string());
+  const bool run_dir = fs::exists(fs::path(dir) / "trajectory.csv"), compare_dir = fs::exists(fs::path(dir) / "comparison.json");
+  if (figures && run_dir) make_figures("run", dir);
+  if (figures && compare_dir) make_figures("compare", (fs::path(dir) / "comparison.json").string());
   std::printf("report: %s\n", dir.c_str());
   return kExitOk;
 }
@@ -343,32 +319,26 @@ int cmd_report(const std::string& dir, bool figures) {
 int cmd_compare(const std::vector<std::string>& dirs, const std::string& out_arg, double alpha, const std::string& only_case,
                 bool figures) {
   if (!(alpha > 0.0 && alpha < 1.0)) {
-    std::cerr << "error: --alpha: expected a number in (0, 1), got " << alpha << "\n";
-    return kExitBadInput;
+    std::ostringstream a;
+    a << alpha;
+    bad_input("--alpha: expected a number in (0, 1), got " + a.str());
   }
   std::vector<pfmc::Setting> settings;
-  try {
-    for (const std::string& d : dirs) {
-      std::vector<pfmc::Setting> s = pfmc::load_settings(d, only_case);
-      for (pfmc::Setting& x : s) {
-        if (dirs.size() > 1) {
-          fs::path p = fs::path(d).lexically_normal();
-          if (p.filename().empty()) p = p.parent_path();  // "dir/" names dir
-          x.label = p.string();
-          x.label += ':';
-          x.label += x.case_name;
-        }
-        settings.push_back(std::move(x));
+  for (const std::string& d : dirs) {
+    std::vector<pfmc::Setting> s = pfmc::load_settings(d, only_case);
+    for (pfmc::Setting& x : s) {
+      if (dirs.size() > 1) {
+        fs::path p = fs::path(d).lexically_normal();
+        if (p.filename().empty()) p = p.parent_path();  // "dir/" names dir
+        x.label = p.string();
+        x.label += ':';
+        x.label += x.case_name;
       }
+      settings.push_back(std::move(x));
     }
-  } catch (const std::runtime_error& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return kExitBadInput;
   }
-  if (settings.size() < 2) {
-    std::cerr << "error: compare needs at least two settings (cases or directories), got " << settings.size() << "\n";
-    return kExitBadInput;
-  }
+  if (settings.size() < 2)
+    bad_input("compare needs at least two settings (cases or directories), got " + std::to_string(settings.size()));
   pfmc::CompareOptions opt;
   opt.alpha = alpha;
   const json cmp = pfmc::compare_settings(settings, opt);
@@ -384,110 +354,27 @@ int cmd_compare(const std::vector<std::string>& dirs, const std::string& out_arg
   return kExitOk;
 }
 
-/// The value a sweep ranks a setting by, with its interval.
-json objective_value(const pfmc::Objective& o, const json& report_case, const pfmc::Setting& s) {
-  if (o.statistic.empty()) {
-    const json& p = report_case["probabilities"][o.name];
-    return {{"estimate", p["estimate"]}, {"ci_low", p["ci_low"]}, {"ci_high", p["ci_high"]}};
-  }
-  std::size_t m = 0;
-  while (m < pfmc::compared_metrics().size() && pfmc::compared_metrics()[m].name != o.name) ++m;
-  std::vector<double> v;
-  if (m < pfmc::compared_metrics().size())
-    for (double x : s.metric[m])
-      if (std::isfinite(x)) v.push_back(x);
-  if (v.size() < 2) return {{"estimate", report_case["metrics"][o.name][o.statistic]}};
-  pfmc::Interval iv;
-  if (o.statistic == "mean") {
-    iv = pfmc::mean_t_interval(v);
-  } else if (o.statistic == "min" || o.statistic == "max") {
-    const double e = report_case["metrics"][o.name][o.statistic].get<double>();
-    return {{"estimate", e}};
-  } else {
-    iv = pfmc::quantile_interval(v, std::stod(o.statistic.substr(1)) / 100.0);
-  }
-  return {{"estimate", iv.estimate}, {"ci_low", iv.low}, {"ci_high", iv.high}};
-}
-
 int cmd_sweep(const std::string& file, int threads, const std::string& out_arg, bool resume, bool figures) {
-  if (threads < 0) {
-    std::cerr << "error: --threads: expected 0 (all cores) or a positive count, got " << threads << "\n";
-    return kExitBadInput;
-  }
-  pfmc::Sweep sw;
-  try {
-    sw = pfmc::load_sweep(file);
-  } catch (const pfmc::ConfigError& e) {
-    print_problems(e);
-    return kExitBadInput;
-  }
+  check_threads(threads);
+  const pfmc::Sweep sw = pfmc::load_sweep(file);
   const std::string out = out_arg.empty() ? "reports/" + sw.name : out_arg;
-  if (!resume && fs::exists(fs::path(out) / "runs.jsonl")) {
-    std::cerr << "error: " << out << "/runs.jsonl already exists: pass --resume to continue it, or choose another --out\n";
-    return kExitBadInput;
-  }
+  refuse_existing_runs(out, resume);
   pfmc::RunnerOptions opt;
   opt.threads = threads;
   opt.resume = resume;
   opt.progress = ::isatty(2);
-  pfmc::RunnerResult res;
   pfmc::ExecutionInfo ex;
-  if (const int code = run_runner(sw.campaign, out, opt, res, ex); code != kExitOk) return code;
+  const pfmc::RunnerResult res = run_runner(sw.campaign, out, opt, ex);
   write_atomic(fs::path(out) / "sweep.json", sw.resolved.dump(2) + "\n");
   const json rep = pfmc::build_report(out, ex);
   pfmc::write_report(out, rep);
   const std::vector<pfmc::Setting> settings = pfmc::load_settings(out, "");
   const json cmp = pfmc::compare_settings(settings, pfmc::CompareOptions{});
   write_atomic(fs::path(out) / "comparison.json", cmp.dump(2) + "\n");
-  // Ranking: lexicographic over the objective's criteria, on the estimates.
-  std::vector<std::pair<std::vector<double>, json>> rows;
-  for (const pfmc::Setting& s : settings) {
-    json row = {{"setting", s.label}};
-    std::vector<double> key;
-    json vals = json::array();
-    for (const pfmc::Objective& o : sw.objective) {
-      const json v = objective_value(o, rep["cases"][s.case_name], s);
-      json entry = {{"criterion", o.statistic.empty() ? o.name : o.name + ":" + o.statistic}};
-      entry.update(v);
-      vals.push_back(entry);
-      // A missing estimate ranks last whichever way the criterion points.
-      key.push_back(!v["estimate"].is_number() ? 1e300 : o.higher_is_better ? -v["estimate"].get<double>() : v["estimate"].get<double>());
-    }
-    row["objective"] = vals;
-    rows.push_back({key, row});
-  }
-  std::stable_sort(rows.begin(), rows.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  json ranking = json::array();
-  for (std::size_t k = 0; k < rows.size(); ++k) {
-    json entry = {{"rank", k + 1}};
-    entry.update(rows[k].second);
-    ranking.push_back(entry);
-  }
-  write_atomic(fs::path(out) / "ranking.json",
-               json{{"kind", "pfmc_sweep_ranking"}, {"ranking", ranking}, {"provenance", pfmc::static_provenance()}}.dump(2) + "\n");
-  std::ostringstream md;
-  md << "# pfmc sweep: " << sw.name << "\n\n" << sw.campaign.cases.size() << " settings on the same " << res.runs_done
-     << " dispersed runs (common random numbers). Ranked by";
-  for (const pfmc::Objective& o : sw.objective) md << " " << (o.statistic.empty() ? "P(" + o.name + ")" : o.name + " " + o.statistic);
-  md << " (lexicographic, on the estimates; 95 % intervals beside them).\n\n| rank | setting |";
-  for (const pfmc::Objective& o : sw.objective) md << " " << (o.statistic.empty() ? "P(" + o.name + ")" : o.name + " " + o.statistic) << " |";
-  md << "\n|---|---|";
-  for (std::size_t k = 0; k < sw.objective.size(); ++k) md << "---|";
-  md << "\n";
-  for (const json& r : ranking) {
-    md << "| " << r["rank"] << " | " << r["setting"].get<std::string>() << " |";
-    for (const json& v : r["objective"]) {
-      char b[128];
-      if (v.contains("ci_low") && v["ci_low"].is_number())
-        std::snprintf(b, sizeof b, " %.4g [%.4g, %.4g] |", v["estimate"].get<double>(), v["ci_low"].get<double>(), v["ci_high"].get<double>());
-      else
-        std::snprintf(b, sizeof b, " %.4g |", v["estimate"].is_number() ? v["estimate"].get<double>() : std::nan(""));
-      md << b;
-    }
-    md << "\n";
-  }
-  md << "\n" << pfmc::comparison_markdown(cmp);
-  write_atomic(fs::path(out) / "sweep.md", md.str());
+  const json ranking = pfmc::sweep_ranking(sw.objective, rep, settings);
+  write_atomic(fs::path(out) / "ranking.json", pfmc::ranking_json(ranking).dump(2) + "\n");
+  write_atomic(fs::path(out) / "sweep.md",
+               pfmc::sweep_markdown(sw.name, sw.campaign.cases.size(), res.runs_done, sw.objective, ranking, cmp));
   write_atomic(fs::path(out) / "comparison.md", pfmc::comparison_markdown(cmp));
   if (figures) {
     make_figures("campaign", out);
@@ -601,8 +488,7 @@ int main(int argc, char** argv) {
     if (*sweep) return cmd_sweep(sw_file, sw_threads, sw_out, sw_resume, !no_figures);
     if (*replay) return cmd_replay(rp_dir, rp_run, rp_case, rp_out);
   } catch (const std::exception& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return kExitRuntime;
+    return report_error(e);
   }
   return kExitBadInput;
 }

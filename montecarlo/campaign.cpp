@@ -217,25 +217,25 @@ namespace {
 /// the byte length of its complete runs and how many there are.
 std::pair<std::uintmax_t, std::uint64_t> scan_for_resume(const Campaign& c, const fs::path& file) {
   std::ifstream f(file, std::ios::binary);
-  if (!f) throw std::runtime_error(file.string() + ": cannot be read for --resume");
+  if (!f) throw Error(ErrorKind::runtime, file.string() + ": cannot be read for --resume");
   std::string line;
-  if (!std::getline(f, line) || f.eof()) throw std::runtime_error(file.string() + ": no complete header line to resume from");
+  if (!std::getline(f, line) || f.eof()) throw Error(ErrorKind::runtime, file.string() + ": no complete header line to resume from");
   json h;
   try {
     h = json::parse(line);
   } catch (const json::exception&) {
-    throw std::runtime_error(file.string() + ": the header line is not JSON");
+    throw Error(ErrorKind::runtime, file.string() + ": the header line is not JSON");
   }
   const std::string want = records_hash(c);
   if (!h.contains("config_hash") || h["config_hash"] != want)
-    throw std::invalid_argument(file.string() + ": was written by another configuration (config hash " +
+    throw Error(ErrorKind::bad_input, file.string() + ": was written by another configuration (config hash " +
                              (h.contains("config_hash") ? h["config_hash"].get<std::string>() : "missing") + ", this campaign " + want +
                              "); refusing to resume");
   // Records of another simulation code would mix two models in one campaign.
   const json* ph = h.contains("provenance") ? &h["provenance"] : nullptr;
   const std::string had = ph && ph->contains("model_hash") ? (*ph)["model_hash"].get<std::string>() : "missing";
   if (had != kPfmcModelHash)
-    throw std::invalid_argument(file.string() + ": was written by another version of the simulation code (model hash " + had +
+    throw Error(ErrorKind::bad_input, file.string() + ": was written by another version of the simulation code (model hash " + had +
                                 ", this build " + kPfmcModelHash + "); refusing to resume (start it again in a new --out)");
   std::uintmax_t good_bytes = line.size() + 1, pos = good_bytes;
   const std::size_t nc = c.cases.size();
@@ -250,7 +250,7 @@ std::pair<std::uintmax_t, std::uint64_t> scan_for_resume(const Campaign& c, cons
     }
     const std::uint64_t run = records / nc;
     if (!r.contains("run") || r["run"] != run || r["case"] != c.cases[records % nc].name)
-      throw std::invalid_argument(file.string() + ": record " + std::to_string(records) + " is out of order; refusing to resume");
+      throw Error(ErrorKind::bad_input, file.string() + ": record " + std::to_string(records) + " is out of order; refusing to resume");
     pos += line.size() + 1;
     ++records;
     if (records % nc == 0) good_bytes = pos;
@@ -281,10 +281,10 @@ RunnerResult run_campaign(const Campaign& c, const std::string& out_dir, const R
     next = std::min(runs_found, total);
     res.runs_resumed = next;
   } else if (fs::exists(file)) {
-    throw std::invalid_argument(file.string() + " already exists: use --resume to continue it or another --out");
+    throw Error(ErrorKind::bad_input, file.string() + " already exists: use --resume to continue it or another --out");
   }
   std::ofstream out(file, std::ios::binary | std::ios::app);
-  if (!out) throw std::runtime_error("cannot write " + file.string());
+  if (!out) throw Error(ErrorKind::runtime, "cannot write " + file.string());
   if (next == 0 && fs::file_size(file) == 0) out << runs_header(c).dump() << '\n';
   write_file_atomic((fs::path(out_dir) / "campaign.json").string(), c.resolved.dump(2) + "\n");  // for replay
 
@@ -309,7 +309,7 @@ RunnerResult run_campaign(const Campaign& c, const std::string& out_dir, const R
     }
     for (const std::string& l : lines) out << l;
     out.flush();
-    if (!out) throw std::runtime_error("write to " + file.string() + " failed");
+    if (!out) throw Error(ErrorKind::runtime, "write to " + file.string() + " failed");
     next = end;
     if (opt.progress)
       progress_line(next, total, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), started_at);
@@ -326,12 +326,12 @@ void dry_run_campaign(const Campaign& c, const std::string& out_dir, std::uint64
   const fs::path tmp = fs::path(out_dir) / ".inputs.jsonl.tmp";
   try {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error("cannot write " + tmp.string());
+    if (!out) throw Error(ErrorKind::runtime, "cannot write " + tmp.string());
     out << runs_header(c).dump() << '\n';
     for (std::uint64_t run = 0; run < runs; ++run)
       for (std::size_t k = 0; k < c.cases.size(); ++k)
         out << json{{"run", run}, {"case", c.cases[k].name}, {"inputs", sampled_inputs(c, run, k)}}.dump() << '\n';
-    if (!out.flush()) throw std::runtime_error("write to " + tmp.string() + " failed");
+    if (!out.flush()) throw Error(ErrorKind::runtime, "write to " + tmp.string() + " failed");
   } catch (...) {
     fs::remove(tmp);
     throw;

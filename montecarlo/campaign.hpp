@@ -80,8 +80,8 @@ struct RunnerResult {
 /// per run and case, in run order, flushed every block). With resume, checks
 /// the header's config hash, drops a torn last line and runs only what is
 /// missing; the final bytes equal an uninterrupted run's. Throws
-/// std::invalid_argument for a resume that does not match (or an existing
-/// file without resume), std::runtime_error on I/O problems.
+/// Error (montecarlo/error.hpp) of kind bad_input for a resume that does not
+/// match (or an existing file without resume), of kind runtime on I/O problems.
 RunnerResult run_campaign(const Campaign& c, const std::string& out_dir, const RunnerOptions& opt);
 
 /// Writes out_dir/inputs.jsonl: the sampled inputs of every run and case, no simulation.

@@ -41,7 +41,7 @@ std::vector<ConfigProblem> unique(std::vector<ConfigProblem> ps) {
 }  // namespace
 
 ConfigError::ConfigError(std::vector<ConfigProblem> problems)
-    : std::runtime_error(join_messages(unique(problems))), problems_(unique(std::move(problems))) {}
+    : Error(ErrorKind::bad_input, join_messages(unique(problems))), problems_(unique(std::move(problems))) {}
 
 json read_json_file(const std::string& path) {
   std::ifstream f(path, std::ios::binary);

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/scenario.hpp"
+#include "montecarlo/error.hpp"
 
 namespace pfmc {
 
@@ -22,8 +23,8 @@ struct ConfigProblem {
   std::string message() const;  ///< "file: /pointer: expected …, got …"
 };
 
-/// Thrown by the loaders with every problem found (not just the first).
-class ConfigError : public std::runtime_error {
+/// Thrown by the loaders with every problem found (not just the first): bad input.
+class ConfigError : public Error {
  public:
   explicit ConfigError(std::vector<ConfigProblem> problems);
   const std::vector<ConfigProblem>& problems() const { return problems_; }

@@ -9,6 +9,7 @@
 #include <boost/version.hpp>
 #include <oneapi/tbb/version.h>
 
+#include "montecarlo/error.hpp"
 #include "montecarlo/record_fields.hpp"
 #include "montecarlo/version.hpp"
 
@@ -27,9 +28,9 @@ void write_file_atomic(const std::string& path, const std::string& text) {
   const std::string tmp = path + ".tmp";
   {
     std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) throw std::runtime_error("cannot write " + tmp);
+    if (!f) throw Error(ErrorKind::runtime, "cannot write " + tmp);
     f.write(text.data(), static_cast<std::streamsize>(text.size()));
-    if (!f.flush()) throw std::runtime_error("cannot write " + tmp);
+    if (!f.flush()) throw Error(ErrorKind::runtime, "cannot write " + tmp);
   }
   std::filesystem::rename(tmp, path);
 }

@@ -15,7 +15,7 @@ namespace pfmc {
 nlohmann::json record_json(const RunResult& r);
 
 /// Writes `text` to `path` through a temporary name in the same folder and a
-/// rename, so a reader never sees half a file. Throws std::runtime_error.
+/// rename, so a reader never sees half a file. Throws Error (kind runtime).
 void write_file_atomic(const std::string& path, const std::string& text);
 
 /// pfmc version and commit, compiler, Boost/TBB/Eigen versions. Holds no clock
