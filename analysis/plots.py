@@ -3,7 +3,8 @@
 
 Usage:
   plots.py run DIR [--out FIGDIR]
-      DIR holds trajectory.csv and summary.json from `pfmc simulate` or `pfmc replay`.
+      DIR holds trajectory.csv and summary.json from `pfmc simulate` or `pfmc replay`
+      (one shape for both, docs/report-schema.md §6).
       Writes fig_trajectories_3d.png, fig_top_view.png, fig_separation.png,
       fig_leader.png, fig_formation_error.png.
   plots.py winds DIR_MILD DIR_STRONG [--out FIGDIR]
@@ -252,61 +253,43 @@ def read_trajectory(path):
 
 
 def run_info(summary, run_dir):
-    """Scenario facts a run's figures need, from summary.json (simulate or replay)."""
+    """Scenario facts a run's figures need, from summary.json (simulate and replay write one shape)."""
+    src = summary.get("source")
+    if not isinstance(src, dict) or not isinstance(src.get("scenario"), dict):
+        raise InputError("%s: no source.scenario (a summary.json of an older pfmc; run simulate or replay again)"
+                         % os.path.join(run_dir, "summary.json"))
+    scen = src["scenario"]
     inputs = summary.get("inputs") if isinstance(summary.get("inputs"), dict) else {}
-    scen = inputs.get("scenario") if isinstance(inputs.get("scenario"), dict) else None
-    info = {"source": "simulate" if scen is not None else "replay", "aims": None, "aims_note": ""}
-    if scen is None:
-        # A replay: no scenario in the record. Use the campaign's if the replay sits in
-        # its campaign directory (the default `pfmc replay` output) and names its case.
-        camp_path = os.path.join(os.path.dirname(os.path.abspath(run_dir)), "campaign.json")
-        case = summary.get("case")
-        if case and os.path.isfile(camp_path):
-            try:
-                with open(camp_path, encoding="utf-8") as f:
-                    camp = json.load(f)
-                patch = next((c.get("patch", {}) for c in camp.get("cases", [])
-                              if isinstance(c, dict) and c.get("name") == case), None)
-                if patch is not None and isinstance(camp.get("scenario"), dict):
-                    scen = merge_patch(camp["scenario"], patch)
-                    info["aims_note"] = "aims from %s (case %s)" % (camp_path, case)
-            except (OSError, ValueError, AttributeError):
-                scen = None
-    scen = scen or {}
-    # Terrain: a replay's sampled peaks take precedence over the nominal ones.
+    info = {"source": str(src.get("verb", "?")), "aims": None}
+    # Terrain: the run's peaks (sampled in a replay, nominal in a simulate) as recorded.
     peaks = get(inputs, "terrain", "peaks")
     if peaks is None:
         peaks = get(scen, "terrain", "peaks", default=[])
     info["terrain"] = Terrain(peaks, get(scen, "terrain", "base_m", default=0.0))
     tgt = scen.get("target_m") if isinstance(scen.get("target_m"), list) else None
     info["target"] = (fnum(get(tgt, 0), 0.0), fnum(get(tgt, 1), 0.0)) if tgt else (0.0, 0.0)
-    info["target_known"] = tgt is not None or bool(info["aims_note"])
-    offs = get(scen, "formation", "landing_offsets_m")
-    if not isinstance(offs, list):
-        offs = get(scen, "formation", "offsets_m")
-    if isinstance(offs, list) and (info["source"] == "simulate" or info["aims_note"]):
-        info["aims"] = [(info["target"][0] + fnum(get(o, 0), 0.0), info["target"][1] + fnum(get(o, 1), 0.0))
-                        for o in offs]
+    info["target_known"] = True
+    info["aims"] = aims_of(scen)
     info["collision_m"] = fnum(scen.get("collision_distance_m"), DEFAULT_COLLISION_M)
     info["near_miss_m"] = fnum(scen.get("near_miss_distance_m"), DEFAULT_NEAR_MISS_M)
     info["formation_bound_m"] = fnum(scen.get("formation_error_bound_m"), 50.0)
     info["name"] = scen.get("name") or summary.get("case") or os.path.basename(os.path.abspath(run_dir))
-    gust = inputs.get("gusts") or get(scen, "wind", "gusts", "level") or get(summary, "gusts", "model")
-    info["gusts"] = str(gust) if gust else "?"
-    seed = inputs.get("seed", get(summary, "provenance", "campaign_seed"))
+    seed = get(summary, "provenance", "campaign_seed")
     info["seed"] = seed
-    info["run"] = summary.get("run", inputs.get("run"))
+    info["run"] = summary.get("run")
+    g = summary.get("gusts") if isinstance(summary.get("gusts"), dict) else {}
+    gdesc = g.get("model", "?")
+    if finite(fnum(g.get("mean_speed_mps"))):
+        gdesc += " gusts %.3g m/s" % fnum(g.get("mean_speed_mps"))
+    elif finite(fnum(g.get("w20_mps"))):
+        gdesc += " gusts W20 %.3g m/s" % fnum(g.get("w20_mps"))
+    level = get(scen, "wind", "gusts", "level")
     if info["source"] == "replay":
-        g = summary.get("gusts") if isinstance(summary.get("gusts"), dict) else {}
-        gdesc = g.get("model", "?")
-        if finite(fnum(g.get("mean_speed_mps"))):
-            gdesc += " gusts %.3g m/s" % fnum(g.get("mean_speed_mps"))
-        elif finite(fnum(g.get("w20_mps"))):
-            gdesc += " gusts W20 %.3g m/s" % fnum(g.get("w20_mps"))
         info["gusts"] = summary.get("case") or gdesc
         info["label"] = "replay of case %s run %s (%s), campaign seed %s" % (
             summary.get("case", "?"), info["run"], gdesc, seed)
     else:
+        info["gusts"] = str(level) if level else gdesc
         info["label"] = "%s, %s gusts, seed %s" % (info["name"], info["gusts"], seed)
     return info
 
@@ -699,8 +682,8 @@ def fig_formation_error(summary, tracks, info, out_dir):
 def cmd_run(args):
     summary, tracks, info = load_run(args.dir)
     out = args.out or os.path.join(args.dir, "figures")
-    if info["source"] == "replay" and not info["aims"]:
-        warn("%s is a replay without a scenario; target assumed at (0, 0), aim points not drawn" % args.dir)
+    if not info["aims"]:
+        warn("%s: the scenario has no formation offsets; aim points not drawn" % args.dir)
     if info["aims"]:  # the aims must reproduce the recorded landing errors
         le = summary.get("landing_error_m") if isinstance(summary.get("landing_error_m"), list) else []
         for k, td in touchdowns(summary, tracks).items():

@@ -26,6 +26,7 @@
 #include "analysis/sweep_report.hpp"
 #include "app/process.hpp"
 #include "montecarlo/error.hpp"
+#include "montecarlo/record_fields.hpp"
 #include "montecarlo/sweep.hpp"
 #include "core/lanes.hpp"
 #include "core/simulate.hpp"
@@ -197,6 +198,13 @@ int cmd_campaign(const CampaignArgs& a) {
   return kExitOk;
 }
 
+/// Writes a run folder: trajectory.csv and summary.json (one shape for
+/// simulate and replay, pfmc::run_summary).
+void write_run_folder(const fs::path& out, const CsvTrajectory& traj, const json& summary) {
+  write_atomic(out / "trajectory.csv", traj.text());
+  write_atomic(out / "summary.json", summary.dump(2) + "\n");
+}
+
 int cmd_replay(const std::string& dir, std::uint64_t run, const std::string& case_name, const std::string& out_arg) {
   const fs::path cfile = fs::path(dir) / "campaign.json";
   const pfmc::Campaign c = pfmc::parse_campaign(pfmc::read_json_file(cfile.string()), cfile.string(), dir);
@@ -212,12 +220,10 @@ int cmd_replay(const std::string& dir, std::uint64_t run, const std::string& cas
   const std::string out = out_arg.empty() ? (fs::path(dir) / ("replay_" + c.cases[k].name + "_" + std::to_string(run))).string() : out_arg;
   fs::create_directories(out);
   CsvTrajectory traj;
-  json rec = pfmc::simulate_record(c, run, k, &traj);
-  json prov = pfmc::static_provenance();
-  prov["campaign_seed"] = c.seed;
-  rec["provenance"] = prov;
-  write_atomic(fs::path(out) / "trajectory.csv", traj.text());
-  write_atomic(fs::path(out) / "summary.json", rec.dump(2) + "\n");
+  const json rec = pfmc::simulate_record(c, run, k, &traj);
+  pfmc::SummarySource src{"replay", cfile.string(), pfmc::case_scenario_json(c, k),
+                          pfmc::runs_header(c)["config_hash"].get<std::string>(), c.seed};
+  write_run_folder(out, traj, pfmc::run_summary(rec, src));
   std::printf("replayed run %llu of case %s: %s -> %s\n", static_cast<unsigned long long>(run), c.cases[k].name.c_str(),
               rec["status"].get<std::string>().c_str(), out.c_str());
   return kExitOk;
@@ -226,14 +232,12 @@ int cmd_replay(const std::string& dir, std::uint64_t run, const std::string& cas
 int cmd_simulate(const std::string& file, const std::string& gusts, std::uint64_t seed, const std::string& out_dir) {
   json cfg = pfmc::read_json_file(file);
   pfmc::Scenario sc = pfmc::parse_scenario(cfg, file);
-  std::string level = "file";
   if (!gusts.empty()) {
     if (!pfmc::is_gust_level(gusts)) bad_input("--gusts: expected one of none, mild, strong, got \"" + gusts + "\"");
     if (sc.gusts.model == pfmc::GustModelKind::none && gusts != "none") sc.gusts.model = pfmc::GustModelKind::paper;
     pfmc::apply_gust_level(sc.gusts, gusts);
     cfg["wind"]["gusts"]["level"] = gusts;
     if (!cfg["wind"]["gusts"].contains("model")) cfg["wind"]["gusts"]["model"] = "paper";
-    level = gusts;
   }
   std::error_code ec;
   fs::create_directories(out_dir, ec);
@@ -242,31 +246,14 @@ int cmd_simulate(const std::string& file, const std::string& gusts, std::uint64_
   const pfmc::RunInputs inputs = pfmc::nominal_inputs(sc, seed);
   CsvTrajectory traj;
   const pfmc::RunResult r = pfmc::simulate(sc, inputs, &traj, pfmc::step_isa());
-
-  json summary = pfmc::record_json(r);
-  summary["inputs"] = {{"scenario_file", file},
-                       {"scenario_hash", pfmc::config_hash(cfg)},
-                       {"gusts", level},
-                       {"seed", seed},
-                       {"run", 0},
-                       {"scenario", cfg}};
-  json prov = pfmc::static_provenance();
-  prov["config_hash"] = pfmc::config_hash(cfg);
-  prov["campaign_seed"] = seed;
-  prov["threads"] = 1;
-  summary["provenance"] = prov;
-  write_atomic(fs::path(out_dir) / "trajectory.csv", traj.text());
-  write_atomic(fs::path(out_dir) / "summary.json", summary.dump(2) + "\n");
+  // Run 0 of the case "nominal": the scenario's own inputs, no dispersion.
+  const json rec = pfmc::run_record(r, 0, "nominal", sc.gusts, inputs, pfmc::nominal_draws(sc));
+  const pfmc::SummarySource src{"simulate", file, cfg, pfmc::config_hash(cfg), seed};
+  write_run_folder(out_dir, traj, pfmc::run_summary(rec, src));
+  const double mean_error = pfmc::metric_value(*pfmc::find_record_field("landing_error_mean_m"), rec);
   std::printf("%s: %s, flight %.1f s, min separation %.2f m, collisions %d, landing error mean %.1f m -> %s\n",
               sc.name.c_str(), pfmc::status_name(r.status), r.flight_time_s, r.min_separation_m, r.collision_events,
-              [&] {
-                double s = 0;
-                int c = 0;
-                for (double e : r.landing_error_m)
-                  if (e == e) s += e, ++c;
-                return c ? s / c : 0.0;
-              }(),
-              out_dir.c_str());
+              std::isnan(mean_error) ? 0.0 : mean_error, out_dir.c_str());
   return kExitOk;
 }
 

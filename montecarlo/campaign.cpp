@@ -192,12 +192,31 @@ json simulate_record(const Campaign& c, std::uint64_t run, std::size_t case_inde
   const Scenario& sc = c.cases[case_index].scenario;
   const RunInputs in = apply_draws(dr, sc, c.seed, run);
   const RunResult r = simulate(sc, in, observer, step_isa());
+  return run_record(r, run, c.cases[case_index].name, sc.gusts, in, dr);
+}
+
+json run_record(const RunResult& r, std::uint64_t run, const std::string& case_name, const GustParams& gusts,
+                const RunInputs& in, const RunDraws& draws) {
   json rec = record_json(r);
   rec["run"] = run;
-  rec["case"] = c.cases[case_index].name;
-  rec["gusts"] = gusts_json(sc.gusts);
-  rec["inputs"] = inputs_json(in, dr);
+  rec["case"] = case_name;
+  rec["gusts"] = gusts_json(gusts);
+  rec["inputs"] = inputs_json(in, draws);
   return rec;
+}
+
+RunDraws nominal_draws(const Scenario& sc) {
+  RunDraws d;
+  const std::size_t n = static_cast<std::size_t>(sc.n_parafoils);
+  d.airspeed_scale.assign(n, 1.0);
+  d.glide_ratio_scale.assign(n, 1.0);
+  return d;
+}
+
+json case_scenario_json(const Campaign& c, std::size_t case_index) {
+  json s = c.base_scenario;
+  s.merge_patch(c.cases[case_index].patch);
+  return s;
 }
 
 json runs_header(const Campaign& c) {

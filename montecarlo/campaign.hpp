@@ -48,15 +48,27 @@ Campaign parse_campaign(const nlohmann::json& j, const std::string& file, const 
 /// base scenario): equal hashes mean paired runs.
 std::string dispersion_hash(const Campaign& c);
 
-/// One simulated (run, case) pair as its runs.jsonl record.
 /// The instruction set every run of this process steps its vector stages on
 /// (core/lanes.hpp); set once by the command line (PFMC_SIMD) before any run.
 /// Records do not depend on it; it is there to check that they do not.
 void set_step_isa(lanes::Isa isa);
 lanes::Isa step_isa();
 
+/// One simulated (run, case) pair as its runs.jsonl record.
 nlohmann::json simulate_record(const Campaign& c, std::uint64_t run, std::size_t case_index,
                                StepObserver* observer = nullptr);
+
+/// A run record as runs.jsonl holds it: the result fields (record_json), then
+/// the run fields of the table (run, case, gusts, inputs).
+nlohmann::json run_record(const RunResult& r, std::uint64_t run, const std::string& case_name, const GustParams& gusts,
+                          const RunInputs& in, const RunDraws& draws);
+
+/// The draws of a run without dispersions (every scale factor 1, no terrain
+/// redraw): what `pfmc simulate` records as its inputs.
+RunDraws nominal_draws(const Scenario& sc);
+
+/// The scenario JSON case `case_index` flies: the base scenario with the case's patch.
+nlohmann::json case_scenario_json(const Campaign& c, std::size_t case_index);
 
 /// The sampled inputs of one (run, case) pair, as in runs.jsonl's "inputs".
 nlohmann::json sampled_inputs(const Campaign& c, std::uint64_t run, std::size_t case_index);

@@ -9,6 +9,7 @@
 #include <boost/version.hpp>
 #include <oneapi/tbb/version.h>
 
+#include "montecarlo/config.hpp"
 #include "montecarlo/error.hpp"
 #include "montecarlo/record_fields.hpp"
 #include "montecarlo/version.hpp"
@@ -22,6 +23,19 @@ json record_json(const RunResult& r) {
   for (const RecordField& f : record_fields())
     if (f.origin == FieldOrigin::result) j[std::string(f.name)] = f.write(r);
   return j;
+}
+
+json run_summary(const json& record, const SummarySource& src) {
+  json s = record;
+  s["source"] = {{"verb", src.verb},
+                 {"file", src.file},
+                 {"scenario", src.scenario},
+                 {"scenario_hash", config_hash(src.scenario)}};
+  json prov = static_provenance();
+  prov["config_hash"] = src.config_hash;
+  prov["campaign_seed"] = src.seed;
+  s["provenance"] = prov;
+  return s;
 }
 
 void write_file_atomic(const std::string& path, const std::string& text) {

@@ -236,7 +236,9 @@ TEST(Replay, ReSimulatesARunBitForBit) {
     const std::string cs = rec["case"];
     ASSERT_EQ(run("replay " + (d / "c").string() + " --run 4 --case " + cs + " --out " + (d / ("r" + cs)).string(), d), 0);
     json replayed = json::parse(slurp(d / ("r" + cs) / "summary.json"));
+    EXPECT_EQ(replayed["source"]["verb"], "replay");
     replayed.erase("provenance");
+    replayed.erase("source");
     EXPECT_EQ(replayed.dump(), rec.dump()) << "case " << cs;
     EXPECT_GT(slurp(d / ("r" + cs) / "trajectory.csv").size(), 10000u);
   }

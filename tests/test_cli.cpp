@@ -138,8 +138,13 @@ TEST(CliSimulate, WritesTrajectoryAndSummaryWithTheContractColumnsAndKeys) {
                         "flight_time_s", "landing_error_m", "parafoil_status", "inputs", "provenance"})
     EXPECT_TRUE(s.contains(k)) << k;
   EXPECT_EQ(s["landing_error_m"].size(), 6u);
-  EXPECT_EQ(s["inputs"]["gusts"], "mild");
-  EXPECT_EQ(s["inputs"]["seed"], 3);
+  // summary.json's shape is the one replay writes (docs/report-schema.md §6):
+  // what was flown under "source", the seed under "provenance".
+  EXPECT_EQ(s["source"]["verb"], "simulate");
+  EXPECT_EQ(s["source"]["scenario"]["wind"]["gusts"]["level"], "mild");
+  EXPECT_EQ(s["provenance"]["campaign_seed"], 3);
+  EXPECT_EQ(s["run"], 0);
+  EXPECT_EQ(s["case"], "nominal");
   EXPECT_TRUE(s["provenance"].contains("git_commit"));
   // Rows of a landed parafoil stop at its touchdown row.
   std::istringstream in(csv);

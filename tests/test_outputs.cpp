@@ -1,13 +1,16 @@
-// The built binary's figures: a figure that fails to draw is reported with
-// its command and exit code 1.
+// The built binary's run folders and figures: summary.json in one shape for
+// simulate and replay, the run figures drawn from either; a figure that fails
+// to draw reported with its command and exit code 1.
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <string>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "montecarlo/record_fields.hpp"
 #include "test_util.hpp"
 
 namespace fs = std::filesystem;
@@ -23,6 +26,12 @@ Result run(const std::string& args, const fs::path& dir) { return pfmc_test::run
 const std::string kPaper = std::string(PFMC_SOURCE_DIR) + "/configs/paper.json";
 const std::string kPlots = std::string(PFMC_SOURCE_DIR) + "/analysis/plots.py";
 
+std::set<std::string> key_set(const json& j) {
+  std::set<std::string> k;
+  for (auto it = j.begin(); it != j.end(); ++it) k.insert(it.key());
+  return k;
+}
+
 bool have_matplotlib() { return std::system("/usr/bin/python3 -c 'import matplotlib' >/dev/null 2>&1") == 0; }
 
 /// A 3-run, two-case campaign over the paper scenario, written to dir/c.json.
@@ -36,6 +45,58 @@ fs::path small_campaign(const fs::path& dir) {
 }
 
 }  // namespace
+
+TEST(Summary, SimulateAndReplayWriteOneShapeAndReplayReproducesTheRecord) {
+  const fs::path d = scratch();
+  ASSERT_EQ(run("simulate " + kPaper + " --gusts strong --seed 4 --out " + (d / "sim").string(), d).code, 0);
+  ASSERT_EQ(run("campaign " + small_campaign(d).string() + " --no-figures --out " + (d / "camp").string(), d).code, 0);
+  const Result rp = run("replay " + (d / "camp").string() + " --run 2 --case strong --out " + (d / "rp").string(), d);
+  ASSERT_EQ(rp.code, 0) << rp.err;
+  const json sim = json::parse(slurp(d / "sim/summary.json")), rep = json::parse(slurp(d / "rp/summary.json"));
+  // The same keys, at the top and inside every object both verbs describe.
+  EXPECT_EQ(key_set(sim), key_set(rep));
+  for (const char* k : {"source", "provenance", "inputs", "gusts"}) EXPECT_EQ(key_set(sim[k]), key_set(rep[k])) << k;
+  EXPECT_EQ(sim["source"]["verb"], "simulate");
+  EXPECT_EQ(rep["source"]["verb"], "replay");
+  EXPECT_EQ(rep["source"]["scenario"]["wind"]["gusts"]["level"], "strong");  // the strong case's patch applied
+  // Every stored field of the table, nothing else besides source and provenance.
+  std::set<std::string> stored = {"source", "provenance"};
+  for (const pfmc::RecordField& f : pfmc::record_fields())
+    if (f.origin != pfmc::FieldOrigin::derived) stored.insert(std::string(f.name));
+  EXPECT_EQ(key_set(sim), stored);
+
+  // The replay is the record, number for number.
+  std::ifstream in(d / "camp/runs.jsonl");
+  std::string line;
+  json rec;
+  while (std::getline(in, line)) {
+    const json j = json::parse(line);
+    if (j.value("run", -1) == 2 && j.value("case", "") == "strong") rec = j;
+  }
+  ASSERT_FALSE(rec.is_null());
+  json stripped = rep;
+  stripped.erase("source");
+  stripped.erase("provenance");
+  EXPECT_EQ(stripped.dump(), rec.dump());
+  EXPECT_EQ(rep["provenance"]["config_hash"], json::parse(slurp(d / "camp/runs.jsonl").substr(0, slurp(d / "camp/runs.jsonl").find('\n')))["config_hash"]);
+}
+
+TEST(Figures, RunFiguresDrawFromTheSummaryOfSimulateAndOfReplay) {
+  if (!have_matplotlib()) GTEST_SKIP() << "no /usr/bin/python3 with matplotlib";
+  const fs::path d = scratch();
+  ASSERT_EQ(run("simulate " + kPaper + " --seed 2 --out " + (d / "sim").string(), d).code, 0);
+  ASSERT_EQ(run("campaign " + small_campaign(d).string() + " --no-figures --out " + (d / "camp").string(), d).code, 0);
+  ASSERT_EQ(run("replay " + (d / "camp").string() + " --run 1 --out " + (d / "rp").string(), d).code, 0);
+  for (const char* dir : {"sim", "rp"}) {
+    const Result r = run("report " + (d / dir).string(), d);
+    ASSERT_EQ(r.code, 0) << dir << ": " << r.err;
+    EXPECT_EQ(r.err.find("warning"), std::string::npos) << dir << ": " << r.err;
+  }
+  for (const char* f : {"fig_trajectories_3d.png", "fig_top_view.png", "fig_separation.png", "fig_leader.png", "fig_formation_error.png"}) {
+    EXPECT_TRUE(fs::exists(d / "sim/figures" / f)) << f;
+    EXPECT_TRUE(fs::exists(d / "rp/figures" / f)) << f;
+  }
+}
 
 TEST(Figures, AFigureThatFailsToDrawIsReportedWithItsCommandAndExitsOne) {
   if (!have_matplotlib()) GTEST_SKIP() << "no /usr/bin/python3 with matplotlib";
