@@ -2,7 +2,7 @@
 """Figures from pfmc outputs (PNG, matplotlib 'Agg' backend, standard library only).
 
 Usage:
-  plots.py run DIR [--out FIGDIR]
+  plots.py run DIR [--out FIGDIR] [--schema FILE]
       DIR holds trajectory.csv and summary.json from `pfmc simulate` or `pfmc replay`
       (one shape for both, docs/report-schema.md §6).
       Writes fig_trajectories_3d.png, fig_top_view.png, fig_separation.png,
@@ -21,6 +21,11 @@ Usage:
 FIGDIR defaults to DIR/figures (for winds: DIR_MILD/figures; for compare: the directory of
 FILE, /figures). Every written file's path is printed. A missing or unreadable input file
 ends the program with exit code 2 and a message naming the file.
+
+The record fields, their units and directions, the events and the scenario defaults come
+from the schema pfmc exports (docs/report-schema.md §7): schema.json beside the inputs
+(pfmc writes it into every output folder), or --schema FILE (`pfmc schema --out FILE`).
+Nothing here repeats a list of metrics or events.
 
 Run it with a Python that has matplotlib (on Debian: /usr/bin/python3 with python3-matplotlib).
 """
@@ -48,8 +53,6 @@ except ImportError as exc:  # pragma: no cover - depends on the interpreter
 PROG = "plots.py"
 FIGSIZE = (12, 9)  # inches; at DPI 100 this is 1200 x 900 px
 DPI = 100
-DEFAULT_COLLISION_M = 8.0
-DEFAULT_NEAR_MISS_M = 20.0
 NAN = float("nan")
 
 plt.rcParams.update({
@@ -99,6 +102,59 @@ def load_json(path, what):
             return json.load(f)
     except (OSError, ValueError) as exc:
         raise InputError("cannot read %s %s: %s" % (what, path, exc))
+
+
+class Schema:
+    """pfmc's exported schema: the record fields, the events and the scenario defaults."""
+
+    # The record fields the figures draw; checked against the schema so that a renamed
+    # field is an error naming it, not an empty figure.
+    DRAWN = ("status", "parafoil_status", "landing_error_m", "touchdown_m", "min_separation_m",
+             "formed_time_s", "run", "case", "gusts", "inputs")
+
+    def __init__(self, doc, path):
+        if not isinstance(doc, dict) or doc.get("kind") != "pfmc_schema":
+            raise InputError("%s: not a pfmc schema (kind pfmc_schema)" % path)
+        self.path = path
+        self.fields = {f["name"]: f for f in doc.get("record") or [] if isinstance(f, dict) and "name" in f}
+        self.events = [e for e in doc.get("events") or [] if isinstance(e, dict) and "name" in e]
+        self.defaults = doc.get("scenario_defaults") or {}
+        missing = [k for k in self.DRAWN if k not in self.fields]
+        if missing:
+            raise InputError("%s: the figures draw record fields the schema does not list: %s" % (path, ", ".join(missing)))
+        for k in ("collision_distance_m", "near_miss_distance_m", "formation_error_bound_m"):
+            if not finite(self.defaults.get(k)):
+                raise InputError("%s: scenario_defaults.%s missing" % (path, k))
+
+    def event_names(self):
+        return {e["name"] for e in self.events}
+
+    def unit(self, name):
+        """The unit of a field (None if it has none), or 'probability' for an event."""
+        if name in self.event_names():
+            return "probability"
+        u = self.fields.get(name, {}).get("unit")
+        return u or None
+
+    def lower_is_better(self, name):
+        """True/False from the schema's direction, None if it has none."""
+        for e in self.events:
+            if e["name"] == name:
+                return bool(e.get("occurrence_is_bad", True))
+        b = self.fields.get(name, {}).get("better")
+        return {"lower": True, "higher": False}.get(b)
+
+    def default(self, key):
+        return float(self.defaults[key])
+
+
+def load_schema(explicit, beside):
+    """The schema from --schema FILE, else schema.json in the folder `beside`."""
+    path = explicit or os.path.join(beside, "schema.json")
+    if not os.path.isfile(path):
+        raise InputError("schema not found: %s (pfmc writes schema.json into every output folder; "
+                         "`pfmc schema --out %s` writes one)" % (path, path))
+    return Schema(load_json(path, "pfmc schema"), path)
 
 
 def fnum(v, default=NAN):
@@ -252,7 +308,7 @@ def read_trajectory(path):
     return tracks
 
 
-def run_info(summary, run_dir):
+def run_info(summary, run_dir, schema):
     """Scenario facts a run's figures need, from summary.json (simulate and replay write one shape)."""
     src = summary.get("source")
     if not isinstance(src, dict) or not isinstance(src.get("scenario"), dict):
@@ -270,9 +326,12 @@ def run_info(summary, run_dir):
     info["target"] = (fnum(get(tgt, 0), 0.0), fnum(get(tgt, 1), 0.0)) if tgt else (0.0, 0.0)
     info["target_known"] = True
     info["aims"] = aims_of(scen)
-    info["collision_m"] = fnum(scen.get("collision_distance_m"), DEFAULT_COLLISION_M)
-    info["near_miss_m"] = fnum(scen.get("near_miss_distance_m"), DEFAULT_NEAR_MISS_M)
-    info["formation_bound_m"] = fnum(scen.get("formation_error_bound_m"), 50.0)
+    coll = scen.get("collision_distance_m")
+    if coll is None:  # the default: parafoil 0's canopy span
+        coll = get(scen, "parafoils", 0, "vehicle", "canopy_span_m", default=get(scen, "vehicle", "canopy_span_m"))
+    info["collision_m"] = fnum(coll, schema.default("collision_distance_m"))
+    info["near_miss_m"] = fnum(scen.get("near_miss_distance_m"), schema.default("near_miss_distance_m"))
+    info["formation_bound_m"] = fnum(scen.get("formation_error_bound_m"), schema.default("formation_error_bound_m"))
     info["name"] = scen.get("name") or summary.get("case") or os.path.basename(os.path.abspath(run_dir))
     seed = get(summary, "provenance", "campaign_seed")
     info["seed"] = seed
@@ -294,14 +353,14 @@ def run_info(summary, run_dir):
     return info
 
 
-def load_run(run_dir):
+def load_run(run_dir, schema_path=None):
     if not os.path.isdir(run_dir):
         raise InputError("run directory not found: %s" % run_dir)
     summary = load_json(os.path.join(run_dir, "summary.json"), "run summary")
     if not isinstance(summary, dict):
         raise InputError("%s: not a JSON object" % os.path.join(run_dir, "summary.json"))
     tracks = read_trajectory(os.path.join(run_dir, "trajectory.csv"))
-    return summary, tracks, run_info(summary, run_dir)
+    return summary, tracks, run_info(summary, run_dir, load_schema(schema_path, run_dir))
 
 
 def airborne_index(tracks):
@@ -680,7 +739,7 @@ def fig_formation_error(summary, tracks, info, out_dir):
 
 
 def cmd_run(args):
-    summary, tracks, info = load_run(args.dir)
+    summary, tracks, info = load_run(args.dir, args.schema)
     out = args.out or os.path.join(args.dir, "figures")
     if not info["aims"]:
         warn("%s: the scenario has no formation offsets; aim points not drawn" % args.dir)
@@ -718,7 +777,7 @@ def wind_series(tracks):
 def cmd_winds(args):
     runs = []
     for d in (args.dir_mild, args.dir_strong):
-        runs.append(load_run(d))
+        runs.append(load_run(d, args.schema))
     out = args.out or os.path.join(args.dir_mild, "figures")
     seeds = [r[2]["seed"] for r in runs]
     if seeds[0] != seeds[1]:
@@ -905,7 +964,7 @@ def fig_landing_points(records, order, report, scen_of, base, out_dir):
     return save(fig, out_dir, "fig_landing_points.png")
 
 
-def fig_min_separation(records, order, base, scen_of, out_dir):
+def fig_min_separation(records, order, base, scen_of, schema, out_dir):
     fig, (ah, ac) = plt.subplots(1, 2, figsize=FIGSIZE)
     cds = set()
     allv = []
@@ -916,8 +975,11 @@ def fig_min_separation(records, order, base, scen_of, out_dir):
         series[name] = v
         allv += v
         sc = scen_of.get(name, base)
-        cds.add((fnum(sc.get("collision_distance_m"), DEFAULT_COLLISION_M),
-                 fnum(sc.get("near_miss_distance_m"), DEFAULT_NEAR_MISS_M)))
+        coll = sc.get("collision_distance_m")
+        if coll is None:  # the default: parafoil 0's canopy span
+            coll = get(sc, "parafoils", 0, "vehicle", "canopy_span_m", default=get(sc, "vehicle", "canopy_span_m"))
+        cds.add((fnum(coll, schema.default("collision_distance_m")),
+                 fnum(sc.get("near_miss_distance_m"), schema.default("near_miss_distance_m"))))
     hi = max(allv + [max(c for c, _ in cds) * 1.5]) * 1.05
     nb = 40
     nmax = 1
@@ -964,12 +1026,24 @@ def fig_min_separation(records, order, base, scen_of, out_dir):
     return save(fig, out_dir, "fig_min_separation.png")
 
 
-EVENTS = [("collision", "collision"), ("near_miss", "near miss"), ("terrain_strike", "terrain strike"),
-          ("timeout", "timeout"), ("numerical_failure", "numerical\nfailure"),
-          ("mission_success", "no mission success\n(1 − P(success))")]
+def event_axis(schema):
+    """(name, tick label, plotted as complement) per event of the schema, in its order: an
+    event whose occurrence is good (mission success) is drawn as its complement, so that
+    every bar is the probability of something bad."""
+    out = []
+    for e in schema.events:
+        label = str(e.get("label") or e["name"])
+        good = e.get("occurrence_is_bad") is False
+        if good:
+            label = "no %s\n(1 − P(%s))" % (label, e["name"])
+        elif len(label) > 14:  # two lines under the bar
+            label = label.replace(" ", "\n", 1)
+        out.append((e["name"], label, good))
+    return out
 
 
-def fig_event_probabilities(report, order, out_dir):
+def fig_event_probabilities(report, order, schema, out_dir):
+    events = event_axis(schema)
     fig, ax = plt.subplots(figsize=FIGSIZE)
     nc = len(order)
     width = 0.8 / max(nc, 1)
@@ -977,7 +1051,7 @@ def fig_event_probabilities(report, order, out_dir):
     methods = set()
     for ci, name in enumerate(order):
         probs = get(report, "cases", name, "probabilities", default={}) or {}
-        for ei, (ev, _) in enumerate(EVENTS):
+        for ei, (ev, _, complement) in enumerate(events):
             p = probs.get(ev)
             if not isinstance(p, dict):
                 continue
@@ -985,7 +1059,7 @@ def fig_event_probabilities(report, order, out_dir):
             cnt, n = p.get("count"), p.get("n")
             if p.get("method"):
                 methods.add(str(p["method"]))
-            if ev == "mission_success":  # plot the complement: the probability of not succeeding
+            if complement:  # the probability of the good outcome not happening
                 est, lo, hi = 1 - est, 1 - hi, 1 - lo
                 if isinstance(cnt, int) and isinstance(n, int):
                     cnt = n - cnt
@@ -1003,9 +1077,9 @@ def fig_event_probabilities(report, order, out_dir):
                 ax.annotate("%d/%d" % (cnt, n), (x, hi), xytext=(0, 4), textcoords="offset points",
                             ha="center", va="bottom", fontsize=9, rotation=90 if nc > 3 else 0)
             top = max(top, hi)
-    ax.set_xticks(range(len(EVENTS)))
-    ax.set_xticklabels([lab for _, lab in EVENTS])
-    ax.set_xlim(-0.5, len(EVENTS) - 0.5)
+    ax.set_xticks(range(len(events)))
+    ax.set_xticklabels([lab for _, lab, _ in events])
+    ax.set_xlim(-0.5, len(events) - 0.5)
     ax.set_ylim(0, max(top * 1.18, 0.01))
     ax.set_ylabel("probability per run")
     ns = sorted({get(report, "cases", c, "runs") for c in order if isinstance(get(report, "cases", c, "runs"), int)})
@@ -1029,6 +1103,7 @@ def cmd_campaign(args):
     d = args.dir
     if not os.path.isdir(d):
         raise InputError("campaign directory not found: %s" % d)
+    schema = load_schema(args.schema, d)
     header, records = read_runs(os.path.join(d, "runs.jsonl"))
     report = load_json(os.path.join(d, "report.json"), "campaign report")
     camp = load_json(os.path.join(d, "campaign.json"), "resolved campaign file (for the aim points)")
@@ -1038,8 +1113,8 @@ def cmd_campaign(args):
     order = case_order(header, report, records)
     base, scen_of = case_scenarios(camp)
     fig_landing_points(records, order, report, scen_of, base, out)
-    fig_min_separation(records, order, base, scen_of, out)
-    fig_event_probabilities(report, order, out)
+    fig_min_separation(records, order, base, scen_of, schema, out)
+    fig_event_probabilities(report, order, schema, out)
 
 
 # --------------------------------------------------------------------------- compare
@@ -1048,19 +1123,6 @@ def setting_label(s):
     if isinstance(s, dict):
         return str(s.get("label") or s.get("name") or s.get("case") or "?")
     return str(s)
-
-
-UNIT_SUFFIXES = [("_mps2", "m/s²"), ("_mps", "m/s"), ("_deg", "deg"), ("_m", "m"), ("_s", "s")]
-
-
-EVENT_NAMES = {"collision", "near_miss", "terrain_strike", "timeout", "numerical_failure", "mission_success"}
-
-
-def unit_of(name, kind):
-    for suf, unit in UNIT_SUFFIXES:
-        if name.endswith(suf):
-            return unit
-    return "probability" if kind == "events" or name in EVENT_NAMES else None
 
 
 def compare_entries(comp, settings):
@@ -1115,13 +1177,15 @@ def cmd_compare(args):
     comp = load_json(args.file, "comparison file")
     if not isinstance(comp, dict):
         raise InputError("%s: not a JSON object" % args.file)
+    schema = load_schema(args.schema, os.path.dirname(os.path.abspath(args.file)))
+    event_names = schema.event_names()
     out = args.out or os.path.join(os.path.dirname(os.path.abspath(args.file)), "figures")
     settings = [setting_label(s) for s in (comp.get("settings") or []) if s is not None]
     groups = {}
     skipped = 0
     for kind, m in compare_entries(comp, settings):
         name = str(m.get("metric") or m.get("event") or m.get("name") or "?")
-        is_event = kind == "events" or name in EVENT_NAMES
+        is_event = kind == "events" or name in event_names
         d = fnum(m.get("difference"))
         bo, oo = m.get("baseline"), m.get("other")
         if not finite(d):
@@ -1136,7 +1200,7 @@ def cmd_compare(args):
                                                         else (settings[0] if settings else "?"))
         lib = m.get("lower_is_better", m.get("occurrence_is_bad"))
         if not isinstance(lib, bool):
-            lib = (name != "mission_success") if is_event else None
+            lib = schema.lower_is_better(name)
         counts = None
         if isinstance(bo, dict) and isinstance(oo, dict) and all(isinstance(x.get(k), int) for x in (bo, oo)
                                                                   for k in ("count", "n")):
@@ -1145,7 +1209,7 @@ def cmd_compare(args):
             "label": "%s − %s" % (other, base), "other": str(other), "base": str(base), "d": d,
             "lo": fnum(m.get("ci_low")), "hi": fnum(m.get("ci_high")),
             "paired": m.get("paired") if isinstance(m.get("paired"), bool) else None,
-            "unit": m.get("unit") or unit_of(name, "events" if is_event else "metrics"), "lib": lib,
+            "unit": m.get("unit") or ("probability" if is_event else schema.unit(name)), "lib": lib,
             "verdict": m.get("verdict") if isinstance(m.get("verdict"), str) else None,
             "p": fnum(m.get("p_adjusted", m.get("p"))), "p_is_adj": "p_adjusted" in m, "counts": counts})
     if skipped:
@@ -1240,19 +1304,23 @@ def main(argv=None):
     p = sub.add_parser("run", help="figures of one run (DIR with trajectory.csv and summary.json)")
     p.add_argument("dir", metavar="DIR")
     p.add_argument("--out", metavar="FIGDIR", help="output directory (default DIR/figures)")
+    p.add_argument("--schema", metavar="FILE", help="pfmc schema (default DIR/schema.json)")
     p.set_defaults(func=cmd_run)
     p = sub.add_parser("campaign", help="figures of a campaign (DIR with runs.jsonl, report.json, campaign.json)")
     p.add_argument("dir", metavar="DIR")
     p.add_argument("--out", metavar="FIGDIR", help="output directory (default DIR/figures)")
+    p.add_argument("--schema", metavar="FILE", help="pfmc schema (default DIR/schema.json)")
     p.set_defaults(func=cmd_campaign)
     p = sub.add_parser("winds", help="wind speed of a mild and a strong run with the same seed")
     p.add_argument("dir_mild", metavar="DIR_MILD")
     p.add_argument("dir_strong", metavar="DIR_STRONG")
     p.add_argument("--out", metavar="FIGDIR", help="output directory (default DIR_MILD/figures)")
+    p.add_argument("--schema", metavar="FILE", help="pfmc schema (default: each DIR's schema.json)")
     p.set_defaults(func=cmd_winds)
     p = sub.add_parser("compare", help="paired differences from a comparison.json")
     p.add_argument("file", metavar="FILE")
     p.add_argument("--out", metavar="FIGDIR", help="output directory (default: FILE's directory/figures)")
+    p.add_argument("--schema", metavar="FILE", help="pfmc schema (default: schema.json beside FILE)")
     p.set_defaults(func=cmd_compare)
     args = ap.parse_args(argv)
     try:

@@ -92,6 +92,16 @@ class CsvTrajectory final : public pfmc::StepObserver {
 /// Bad input: an Error of kind bad_input (exit 2).
 [[noreturn]] void bad_input(const std::string& what) { throw pfmc::Error(pfmc::ErrorKind::bad_input, what); }
 
+/// schema.json beside a folder's records or summary: what plots.py reads.
+void write_schema(const fs::path& dir) { write_atomic(dir / "schema.json", pfmc::record_schema().dump(2) + "\n"); }
+
+int cmd_schema(const std::string& out) {
+  const std::string text = pfmc::record_schema().dump(2) + "\n";
+  if (out.empty()) std::cout << text;
+  else write_atomic(out, text);
+  return kExitOk;
+}
+
 int cmd_validate(const std::string& file) {
   try {
     const json j = pfmc::read_json_file(file);
@@ -182,6 +192,7 @@ int cmd_campaign(const CampaignArgs& a) {
     if (old.contains("provenance") && old["provenance"].contains("execution")) rep["provenance"]["execution"] = old["provenance"]["execution"];
   }
   pfmc::write_report(out, rep);
+  write_schema(out);
   if (a.figures) {
     make_figures("campaign", out);
     pfmc::write_report(out, rep);  // report.md now links the figures
@@ -198,11 +209,12 @@ int cmd_campaign(const CampaignArgs& a) {
   return kExitOk;
 }
 
-/// Writes a run folder: trajectory.csv and summary.json (one shape for
-/// simulate and replay, pfmc::run_summary).
+/// Writes a run folder: trajectory.csv, summary.json (one shape for simulate
+/// and replay, pfmc::run_summary) and schema.json.
 void write_run_folder(const fs::path& out, const CsvTrajectory& traj, const json& summary) {
   write_atomic(out / "trajectory.csv", traj.text());
   write_atomic(out / "summary.json", summary.dump(2) + "\n");
+  write_schema(out);
 }
 
 int cmd_replay(const std::string& dir, std::uint64_t run, const std::string& case_name, const std::string& out_arg) {
@@ -293,10 +305,12 @@ int cmd_report(const std::string& dir, bool figures) {
         rep["provenance"]["execution"] = old["provenance"]["execution"];
     }
     pfmc::write_report(dir, rep);
+    write_schema(dir);
     if (figures) make_figures("campaign", dir);
     pfmc::write_report(dir, rep);
   }
   const bool run_dir = fs::exists(fs::path(dir) / "trajectory.csv"), compare_dir = fs::exists(fs::path(dir) / "comparison.json");
+  if (run_dir || compare_dir) write_schema(dir);  // a folder written before schema.json existed
   if (figures && run_dir) make_figures("run", dir);
   if (figures && compare_dir) make_figures("compare", (fs::path(dir) / "comparison.json").string());
   std::printf("report: %s\n", dir.c_str());
@@ -333,6 +347,7 @@ int cmd_compare(const std::vector<std::string>& dirs, const std::string& out_arg
   fs::create_directories(out);
   write_atomic(fs::path(out) / "comparison.json", cmp.dump(2) + "\n");
   write_atomic(fs::path(out) / "comparison.md", pfmc::comparison_markdown(cmp));
+  write_schema(out);
   if (figures) make_figures("compare", (fs::path(out) / "comparison.json").string());
   for (const json& c : cmp["comparisons"])
     std::printf("%s vs %s: %s\n", c["other"].get<std::string>().c_str(), c["baseline"].get<std::string>().c_str(),
@@ -355,6 +370,7 @@ int cmd_sweep(const std::string& file, int threads, const std::string& out_arg, 
   write_atomic(fs::path(out) / "sweep.json", sw.resolved.dump(2) + "\n");
   const json rep = pfmc::build_report(out, ex);
   pfmc::write_report(out, rep);
+  write_schema(out);
   const std::vector<pfmc::Setting> settings = pfmc::load_settings(out, "");
   const json cmp = pfmc::compare_settings(settings, pfmc::CompareOptions{});
   write_atomic(fs::path(out) / "comparison.json", cmp.dump(2) + "\n");
@@ -453,6 +469,10 @@ int main(int argc, char** argv) {
   replay->add_option("--case", rp_case, "case name (default: the first)");
   replay->add_option("--out", rp_out, "output directory (default: DIR/replay_<case>_<run>)");
 
+  std::string schema_out;
+  auto* schema = app.add_subcommand("schema", "print the record schema (schema.json: fields, units, summaries, events)");
+  schema->add_option("--out", schema_out, "write it to this file instead of stdout");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -466,6 +486,7 @@ int main(int argc, char** argv) {
     return kExitBadInput;
   }
   try {
+    if (*schema) return cmd_schema(schema_out);
     if (*validate) return cmd_validate(validate_file);
     if (*sim) return cmd_simulate(sim_file, sim_gusts, sim_seed, sim_out);
     camp.figures = !no_figures;

@@ -1,6 +1,8 @@
-// The built binary's run folders and figures: summary.json in one shape for
-// simulate and replay, the run figures drawn from either; a figure that fails
-// to draw reported with its command and exit code 1.
+// The built binary's run folders and figures: `pfmc schema` and the
+// schema.json every output folder holds; summary.json in one shape for
+// simulate and replay, the run figures drawn from either; analysis/plots.py
+// drawing from the schema; a figure that fails to draw reported with its
+// command and exit code 1.
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -26,6 +28,14 @@ Result run(const std::string& args, const fs::path& dir) { return pfmc_test::run
 const std::string kPaper = std::string(PFMC_SOURCE_DIR) + "/configs/paper.json";
 const std::string kPlots = std::string(PFMC_SOURCE_DIR) + "/analysis/plots.py";
 
+/// Runs plots.py directly; returns its exit code, stderr in *err.
+int plots(const std::string& args, const fs::path& dir, std::string* err) {
+  const fs::path e = dir / "plots_err.txt";
+  const int st = std::system(("/usr/bin/python3 " + kPlots + " " + args + " >/dev/null 2>" + e.string()).c_str());
+  *err = slurp(e);
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
 std::set<std::string> key_set(const json& j) {
   std::set<std::string> k;
   for (auto it = j.begin(); it != j.end(); ++it) k.insert(it.key());
@@ -45,6 +55,20 @@ fs::path small_campaign(const fs::path& dir) {
 }
 
 }  // namespace
+
+TEST(Schema, TheVerbPrintsTheTableAndEveryOutputFolderHoldsIt) {
+  const fs::path d = scratch();
+  const Result r = run("schema", d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json printed = json::parse(r.out);
+  EXPECT_EQ(printed, pfmc::record_schema());
+  ASSERT_EQ(run("schema --out " + (d / "s.json").string(), d).code, 0);
+  EXPECT_EQ(json::parse(slurp(d / "s.json")), printed);
+  ASSERT_EQ(run("simulate " + kPaper + " --out " + (d / "sim").string(), d).code, 0);
+  ASSERT_EQ(run("campaign " + small_campaign(d).string() + " --no-figures --out " + (d / "camp").string(), d).code, 0);
+  ASSERT_EQ(run("compare " + (d / "camp").string() + " --no-figures --out " + (d / "cmp").string(), d).code, 0);
+  for (const char* f : {"sim", "camp", "cmp"}) EXPECT_EQ(json::parse(slurp(d / f / "schema.json")), printed) << f;
+}
 
 TEST(Summary, SimulateAndReplayWriteOneShapeAndReplayReproducesTheRecord) {
   const fs::path d = scratch();
@@ -96,6 +120,31 @@ TEST(Figures, RunFiguresDrawFromTheSummaryOfSimulateAndOfReplay) {
     EXPECT_TRUE(fs::exists(d / "sim/figures" / f)) << f;
     EXPECT_TRUE(fs::exists(d / "rp/figures" / f)) << f;
   }
+}
+
+TEST(Figures, CampaignAndCompareFiguresDrawFromTheSchemaAndNotWithoutIt) {
+  if (!have_matplotlib()) GTEST_SKIP() << "no /usr/bin/python3 with matplotlib";
+  const fs::path d = scratch();
+  ASSERT_EQ(run("campaign " + small_campaign(d).string() + " --no-figures --out " + (d / "camp").string(), d).code, 0);
+  ASSERT_EQ(run("compare " + (d / "camp").string() + " --out " + (d / "cmp").string(), d).code, 0);
+  EXPECT_TRUE(fs::exists(d / "cmp/figures/fig_paired_differences.png"));
+  // Without its schema plots.py refuses, naming the file it looked for; given
+  // one with --schema it draws. A schema that lacks a field a figure draws is refused by name.
+  std::string err;
+  fs::rename(d / "camp/schema.json", d / "elsewhere.json");
+  EXPECT_EQ(plots("campaign " + (d / "camp").string(), d, &err), 2);
+  EXPECT_NE(err.find((d / "camp/schema.json").string()), std::string::npos) << err;
+  EXPECT_EQ(plots("campaign " + (d / "camp").string() + " --schema " + (d / "elsewhere.json").string(), d, &err), 0) << err;
+  for (const char* f : {"fig_landing_points.png", "fig_min_separation.png", "fig_event_probabilities.png"})
+    EXPECT_TRUE(fs::exists(d / "camp/figures" / f)) << f;
+  json s = json::parse(slurp(d / "elsewhere.json"));
+  json kept = json::array();
+  for (const json& f : s["record"])
+    if (f["name"] != "min_separation_m") kept.push_back(f);
+  s["record"] = kept;
+  std::ofstream(d / "camp/schema.json") << s.dump();
+  EXPECT_EQ(plots("campaign " + (d / "camp").string(), d, &err), 2);
+  EXPECT_NE(err.find("min_separation_m"), std::string::npos) << err;
 }
 
 TEST(Figures, AFigureThatFailsToDrawIsReportedWithItsCommandAndExitsOne) {
