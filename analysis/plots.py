@@ -109,7 +109,7 @@ class Schema:
 
     # The record fields the figures draw; checked against the schema so that a renamed
     # field is an error naming it, not an empty figure.
-    DRAWN = ("status", "parafoil_status", "landing_error_m", "touchdown_m", "min_separation_m",
+    DRAWN = ("parafoil_status", "landing_error_m", "touchdown_m", "min_separation_m",
              "formed_time_s", "run", "case", "gusts", "inputs")
 
     def __init__(self, doc, path):
