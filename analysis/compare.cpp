@@ -13,7 +13,9 @@
 #include <boost/math/distributions/students_t.hpp>
 
 #include "analysis/stats.hpp"
+#include "montecarlo/error.hpp"
 #include "montecarlo/record.hpp"
+#include "montecarlo/record_fields.hpp"
 
 namespace fs = std::filesystem;
 
@@ -22,51 +24,31 @@ namespace pfmc {
 using nlohmann::json;
 
 const std::vector<MetricSpec>& compared_metrics() {
-  static const std::vector<MetricSpec> m = {
-      {"min_separation_m", false},      {"landing_error_mean_m", true}, {"landing_error_max_m", true},
-      {"final_formation_error_m", true}, {"formation_rms_error_m", true}, {"min_terrain_clearance_m", false},
-      {"flight_time_s", true}};
+  static const std::vector<MetricSpec> m = [] {
+    std::vector<MetricSpec> out;
+    for (const RecordField* f : directed_metrics()) out.push_back({std::string(f->name), f->better == Better::lower});
+    return out;
+  }();
   return m;
 }
 
 const std::vector<MetricSpec>& compared_events() {
-  static const std::vector<MetricSpec> e = {
-      {"collision", true}, {"near_miss", true}, {"terrain_strike", true}, {"mission_success", false}};
+  static const std::vector<MetricSpec> e = [] {
+    std::vector<MetricSpec> out;
+    for (const RecordEvent& ev : record_events()) out.push_back({std::string(ev.name), ev.occurrence_is_bad});
+    return out;
+  }();
   return e;
 }
 
 namespace {
 
-double num(const json& j) { return j.is_number() ? j.get<double>() : std::nan(""); }
-
 void add_record(Setting& s, const json& r) {
   s.runs.push_back(r["run"].get<std::uint64_t>());
-  const json& le = r["landing_error_m"];
-  double sum = 0.0, mx = std::nan("");
-  int n = 0;
-  for (const auto& e : le) {
-    const double v = num(e);
-    if (std::isnan(v)) continue;
-    sum += v;
-    ++n;
-    mx = std::isnan(mx) ? v : std::max(mx, v);
-  }
-  const std::map<std::string, double> values = {
-      {"min_separation_m", num(r["min_separation_m"])},
-      {"landing_error_mean_m", n ? sum / n : std::nan("")},
-      {"landing_error_max_m", mx},
-      {"final_formation_error_m", num(r["final_formation_error_m"])},
-      {"formation_rms_error_m", num(r["formation_rms_error_m"])},
-      {"min_terrain_clearance_m", num(r["min_terrain_clearance_m"])},
-      {"flight_time_s", num(r["flight_time_s"])}};
-  for (std::size_t m = 0; m < compared_metrics().size(); ++m) s.metric[m].push_back(values.at(compared_metrics()[m].name));
-  const std::string st = r.value("status", "");
-  const bool collided = r.value("collision_events", 0) > 0;
-  const std::map<std::string, char> ev = {{"collision", collided},
-                                          {"near_miss", r.value("near_miss_events", 0) > 0},
-                                          {"terrain_strike", st == "terrain_strike"},
-                                          {"mission_success", st == "landed" && !collided}};
-  for (std::size_t e = 0; e < compared_events().size(); ++e) s.event[e].push_back(ev.at(compared_events()[e].name));
+  for (std::size_t m = 0; m < compared_metrics().size(); ++m)
+    s.metric[m].push_back(metric_value(*find_record_field(compared_metrics()[m].name), r));
+  for (std::size_t e = 0; e < compared_events().size(); ++e)
+    s.event[e].push_back(find_record_event(compared_events()[e].name)->occurred(r));
 }
 
 /// Values of two settings matched by run index (paired) where both are finite.
@@ -148,14 +130,14 @@ std::string verdict(double diff, double p_adj, double alpha, bool lower_is_bette
 std::vector<Setting> load_settings(const std::string& dir, const std::string& only_case) {
   const fs::path file = fs::path(dir) / "runs.jsonl";
   std::ifstream f(file, std::ios::binary);
-  if (!f) throw std::runtime_error(file.string() + ": cannot be read (is " + dir + " a campaign output directory?)");
+  if (!f) throw Error(ErrorKind::bad_input, file.string() + ": cannot be read (is " + dir + " a campaign output directory?)");
   std::string line;
   json header;
   try {
     if (!std::getline(f, line)) throw std::runtime_error("empty");
     header = json::parse(line);
   } catch (const std::exception&) {
-    throw std::runtime_error(file.string() + ": the first line is not a runs header");
+    throw Error(ErrorKind::bad_input, file.string() + ": the first line is not a runs header");
   }
   std::vector<Setting> out;
   std::map<std::string, std::size_t> index;
@@ -173,7 +155,7 @@ std::vector<Setting> load_settings(const std::string& dir, const std::string& on
     index[name] = out.size();
     out.push_back(std::move(s));
   }
-  if (out.empty()) throw std::runtime_error(file.string() + ": no case named \"" + only_case + "\"");
+  if (out.empty()) throw Error(ErrorKind::bad_input, file.string() + ": no case named \"" + only_case + "\"");
   std::size_t lineno = 1;
   while (std::getline(f, line)) {
     ++lineno;
@@ -183,7 +165,7 @@ std::vector<Setting> load_settings(const std::string& dir, const std::string& on
       r = json::parse(line);
     } catch (const json::exception&) {
       if (f.peek() == EOF) break;  // a torn last line of a running or killed campaign
-      throw std::runtime_error(file.string() + ":" + std::to_string(lineno) + ": not JSON");
+      throw Error(ErrorKind::bad_input, file.string() + ":" + std::to_string(lineno) + ": not JSON");
     }
     const auto it = index.find(r["case"].get<std::string>());
     if (it != index.end()) add_record(out[it->second], r);
@@ -192,7 +174,7 @@ std::vector<Setting> load_settings(const std::string& dir, const std::string& on
 }
 
 json compare_settings(const std::vector<Setting>& settings, const CompareOptions& opt) {
-  if (settings.size() < 2) throw std::runtime_error("compare needs at least two settings");
+  if (settings.size() < 2) throw Error(ErrorKind::bad_input, "compare needs at least two settings");
   const Setting& base = settings[0];
   json comps = json::array();
   // Raw p-values per metric/event across comparisons, for Holm.

@@ -1,7 +1,8 @@
-// The run record in JSON (docs/model.md §10 key names) and the provenance object
+// The run record in JSON (its fields: montecarlo/record_fields.hpp) and the provenance object
 // every JSON output carries.
 #pragma once
 
+#include <cstdint>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -10,11 +11,27 @@
 
 namespace pfmc {
 
-/// The run record with the keys of docs/model.md §10. NaN becomes null.
+/// The result part of a run record: every field of the table
+/// (montecarlo/record_fields.hpp) that comes from the RunResult. NaN becomes null.
 nlohmann::json record_json(const RunResult& r);
 
+/// Where a summary.json comes from.
+struct SummarySource {
+  std::string verb;          ///< "simulate" or "replay"
+  std::string file;          ///< the scenario file, or the campaign's DIR/campaign.json
+  nlohmann::json scenario;   ///< the scenario JSON flown (with --gusts, or the case's patch, applied)
+  std::string config_hash;   ///< simulate: of `scenario`; replay: the campaign's, as in its runs.jsonl header
+  std::uint64_t seed = 0;    ///< seed of the gust streams: --seed, or the campaign seed
+};
+
+/// summary.json of one run, the same shape for `simulate` and `replay`
+/// (docs/report-schema.md §6): the run record as runs.jsonl holds it, plus
+/// "source" (verb, file, scenario, scenario_hash) and "provenance" (the
+/// static fields, config_hash, campaign_seed).
+nlohmann::json run_summary(const nlohmann::json& record, const SummarySource& source);
+
 /// Writes `text` to `path` through a temporary name in the same folder and a
-/// rename, so a reader never sees half a file. Throws std::runtime_error.
+/// rename, so a reader never sees half a file. Throws Error (kind runtime).
 void write_file_atomic(const std::string& path, const std::string& text);
 
 /// pfmc version and commit, compiler, Boost/TBB/Eigen versions. Holds no clock
