@@ -155,13 +155,16 @@ std::string dispersion_hash(const Campaign& c) {
 namespace {
 
 json gusts_json(const GustParams& g) {
-  switch (g.model) {
-    case GustModelKind::none: return {{"model", "none"}};
-    case GustModelKind::paper: return {{"model", "paper"}, {"mean_speed_mps", g.paper_mean_speed_mps}};
+  json j = {{"model", name_of(kGustModels, g.model)}};
+  switch (g.model) {  // the intensity that tells two levels apart
+    case GustModelKind::none: break;
+    case GustModelKind::paper: j["mean_speed_mps"] = g.paper_mean_speed_mps; break;
     case GustModelKind::dryden:
-      return {{"model", "dryden"}, {"w20_mps", g.dryden_w20_mps}, {"sigma_high_mps", g.dryden_sigma_high_mps}};
+      j["w20_mps"] = g.dryden_w20_mps;
+      j["sigma_high_mps"] = g.dryden_sigma_high_mps;
+      break;
   }
-  return nullptr;
+  return j;
 }
 
 /// The hash of what decides the records; the run count is left out so that

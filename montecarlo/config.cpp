@@ -173,8 +173,7 @@ Scenario parse_scenario(const json& j, const std::string& file) {
     const json& t = j["terrain"];
     if (rd.object(t, "/terrain", {"base_m", "obstacle_model", "clearance_margin_m", "foot_fraction", "strike_height_m", "peaks"})) {
       sc.terrain.base_m = rd.number(t, "base_m", "/terrain", 0.0);
-      sc.terrain.obstacle_model = rd.choice(t, "obstacle_model", "/terrain", "contour", {"contour", "cylinder"}) == "cylinder"
-                                      ? ObstacleModel::cylinder : ObstacleModel::contour;
+      sc.terrain.obstacle_model = rd.named(t, "obstacle_model", "/terrain", ObstacleModel::contour, kObstacleModels);
       sc.terrain.clearance_margin_m = rd.number(t, "clearance_margin_m", "/terrain", sc.terrain.clearance_margin_m, kNonNegative);
       sc.terrain.foot_fraction = rd.number(t, "foot_fraction", "/terrain", sc.terrain.foot_fraction, {0.0, 1.0, true, true});
       sc.terrain.strike_height_m = rd.number(t, "strike_height_m", "/terrain", sc.terrain.strike_height_m, kNonNegative);
@@ -209,7 +208,7 @@ Scenario parse_scenario(const json& j, const std::string& file) {
         if (rd.object(m, "/wind/mean", {"speed_mps", "toward_deg", "shear", "roughness_m", "reference_height_m"})) {
           sc.mean_wind.speed_mps = rd.number(m, "speed_mps", "/wind/mean", 0.0, {0.0, 40.0});
           sc.mean_wind.toward_rad = rd.number(m, "toward_deg", "/wind/mean", 0.0, {-360, 360}) * kDeg;
-          sc.mean_wind.shear = rd.choice(m, "shear", "/wind/mean", "none", {"none", "log"}) == "log" ? ShearModel::log : ShearModel::none;
+          sc.mean_wind.shear = rd.named(m, "shear", "/wind/mean", ShearModel::none, kShearModels);
           sc.mean_wind.roughness_m = rd.number(m, "roughness_m", "/wind/mean", sc.mean_wind.roughness_m, {0.0, 2.0, true, false});
           sc.mean_wind.reference_height_m = rd.number(m, "reference_height_m", "/wind/mean", sc.mean_wind.reference_height_m, kPositive);
           if (sc.mean_wind.reference_height_m <= sc.mean_wind.roughness_m)
@@ -220,11 +219,9 @@ Scenario parse_scenario(const json& j, const std::string& file) {
         const json& g = w["gusts"];
         if (rd.object(g, "/wind/gusts", {"model", "level", "field", "mean_speed_mps", "knot_interval_s", "speed_spread",
                                          "direction_step_deg", "w20_mps", "sigma_high_mps", "sweep_speed_mps"})) {
-          const std::string model = rd.choice(g, "model", "/wind/gusts", "paper", {"none", "paper", "dryden"});
-          sc.gusts.model = model == "dryden" ? GustModelKind::dryden : model == "paper" ? GustModelKind::paper : GustModelKind::none;
+          sc.gusts.model = rd.named(g, "model", "/wind/gusts", GustModelKind::paper, kGustModels);
           gust_level = rd.choice(g, "level", "/wind/gusts", "none", {"none", "mild", "strong"});
-          sc.gusts.field = rd.choice(g, "field", "/wind/gusts", "shared", {"shared", "independent"}) == "independent"
-                               ? GustField::independent : GustField::shared;
+          sc.gusts.field = rd.named(g, "field", "/wind/gusts", GustField::shared, kGustFields);
           apply_gust_level(sc.gusts, gust_level);
           sc.gusts.paper_mean_speed_mps = rd.number(g, "mean_speed_mps", "/wind/gusts", sc.gusts.paper_mean_speed_mps, {0.0, 30.0});
           sc.gusts.paper_knot_interval_s = rd.number(g, "knot_interval_s", "/wind/gusts", sc.gusts.paper_knot_interval_s, kPositive);
@@ -235,8 +232,7 @@ Scenario parse_scenario(const json& j, const std::string& file) {
           sc.gusts.dryden_sweep_speed_mps = rd.number(g, "sweep_speed_mps", "/wind/gusts", sc.gusts.dryden_sweep_speed_mps, kPositive);
         }
       }
-      const std::string est = rd.choice(w, "estimate", "/wind", "truth", {"truth", "mean", "lowpass"});
-      sc.wind_estimate = est == "mean" ? WindEstimate::mean : est == "lowpass" ? WindEstimate::lowpass : WindEstimate::truth;
+      sc.wind_estimate = rd.named(w, "estimate", "/wind", WindEstimate::truth, kWindEstimates);
       sc.wind_estimate_tau_s = rd.number(w, "estimate_tau_s", "/wind", sc.wind_estimate_tau_s, kPositive);
     }
   }
@@ -245,7 +241,7 @@ Scenario parse_scenario(const json& j, const std::string& file) {
   if (j.contains("svv")) {
     const json& s = j["svv"];
     if (rd.object(s, "/svv", {"mode", "omega_mps", "alpha", "beta", "buffer_m", "epsilon", "min_distance_m"})) {
-      sc.svv.mode = rd.choice(s, "mode", "/svv", "svv", {"svv", "apf"}) == "apf" ? GuidanceMode::apf : GuidanceMode::svv;
+      sc.svv.mode = rd.named(s, "mode", "/svv", GuidanceMode::svv, kGuidanceModes);
       sc.svv.omega_mps = rd.number(s, "omega_mps", "/svv", sc.svv.omega_mps, kPositive);
       sc.svv.alpha = rd.number(s, "alpha", "/svv", sc.svv.alpha, {0.0, 1.0, true, false});
       sc.svv.beta = rd.number(s, "beta", "/svv", sc.svv.beta, {0.0, 1.0, true, false});
@@ -338,8 +334,7 @@ Scenario parse_scenario(const json& j, const std::string& file) {
     const json& e = j["energy"];
     if (rd.object(e, "/energy", {"mode", "planning_glide_ratio", "final_gate_height_m", "loiter_radius_m", "loiter_upwind_m",
                                  "loiter_counterclockwise", "final_heading_deg", "calm_wind_mps", "final_turn_radius_m", "light_wind_mps", "final_heading_tolerance_deg"})) {
-      sc.energy.mode = rd.choice(e, "mode", "/energy", "loiter_final", {"homing", "loiter_final"}) == "homing"
-                           ? EnergyMode::homing : EnergyMode::loiter_final;
+      sc.energy.mode = rd.named(e, "mode", "/energy", EnergyMode::loiter_final, kEnergyModes);
       sc.energy.planning_glide_ratio = rd.number(e, "planning_glide_ratio", "/energy", sc.energy.planning_glide_ratio, kPositive);
       sc.energy.final_gate_height_m = rd.number(e, "final_gate_height_m", "/energy", sc.energy.final_gate_height_m, kPositive);
       sc.energy.loiter_radius_m = rd.number(e, "loiter_radius_m", "/energy", sc.energy.loiter_radius_m, kPositive);

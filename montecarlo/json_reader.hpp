@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstddef>
 #include <cstdio>
 #include <initializer_list>
 #include <limits>
@@ -12,6 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/scenario.hpp"
 #include "core/vehicle.hpp"
 #include "montecarlo/config.hpp"
 
@@ -121,6 +123,21 @@ class Reader {
       return def;
     }
     return v.get<bool>();
+  }
+
+  /// The value named by obj[key] in `table` (core/scenario.hpp's names), or def when absent.
+  template <class E, std::size_t N>
+  E named(const json& obj, const char* key, const std::string& ptr, E def, const Named<E> (&table)[N]) {
+    if (!obj.is_object() || !obj.contains(key)) return def;
+    const json& v = obj[key];
+    std::string want = "one of";
+    for (const Named<E>& row : table) want += std::string(" \"") + row.name + "\"";
+    if (v.is_string()) {
+      for (const Named<E>& row : table)
+        if (v.get<std::string>() == row.name) return row.value;
+    }
+    fail(ptr + "/" + key, want, show(v));
+    return def;
   }
 
   std::string choice(const json& obj, const char* key, const std::string& ptr, const std::string& def,

@@ -75,8 +75,12 @@ foreach(isa generic avx2 avx512)
   set_tests_properties(lanes.${isa}_object_exports_only_its_kernel_table PROPERTIES LABELS unit)
 endforeach()
 
-# docs/model.md's map from each equation to its function names only functions
-# and files that exist.
+# The docs name only code that exists: docs/model.md's map from each equation
+# to its function, and docs/extending.md's recipes.
 add_test(NAME docs.model_map_names_real_functions
-  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_model_map.py ${PROJECT_SOURCE_DIR})
-set_tests_properties(docs.model_map_names_real_functions PROPERTIES LABELS unit)
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_doc_names.py ${PROJECT_SOURCE_DIR} docs/model.md
+          "**The step and where each equation lives.**")
+add_test(NAME docs.extending_names_real_code
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_doc_names.py ${PROJECT_SOURCE_DIR} docs/extending.md)
+set_tests_properties(docs.model_map_names_real_functions docs.extending_names_real_code PROPERTIES LABELS unit)
+pfmc_test(test_extending LABELS unit)
