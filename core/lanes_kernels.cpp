@@ -3,6 +3,8 @@
 // built once per instruction set (core/CMakeLists.txt) with PFMC_LANES_ISA
 // naming the set; core/lane.hpp gives everything it instantiates internal
 // linkage, so no code built for a wider set can leak into baseline code.
+#include <algorithm>
+
 #include "core/lanes.hpp"
 #include "core/stages.hpp"
 
@@ -23,7 +25,54 @@ static_assert(kWidth % W == 0);
 
 using lane::load_as;
 
+/// One parafoil at a time, stage by stage over a block: each parafoil's
+/// command → actuation → air velocity is one long chain of dependent
+/// divisions and polynomials, and stage by stage the processor overlaps the
+/// chains of different parafoils (a register of lanes does that by itself).
+void actuate_scalar(const ActuateIo& io, double dt_s) {
+  for (int c0 = 0; c0 < io.n_parafoils; c0 += kWidth) {
+    const int end = std::min(io.n_parafoils, c0 + kWidth);
+    stages::VehicleConsts<double> k[kWidth];
+    stages::Attitude<double> s[kWidth];
+    stages::Command<double> cmd[kWidth];
+    for (int c = c0; c < end; ++c) {
+      if (!io.active[c]) continue;
+      stages::VehicleConsts<double>& kc = k[c - c0];
+      kc.inv_response_time_s = io.inv_response_time_s[c];
+      kc.tan_gamma_steep = io.tan_gamma_steep[c];
+      kc.tan_gamma_shallow = io.tan_gamma_shallow[c];
+      kc.min_airspeed_mps = io.min_airspeed_mps[c];
+      kc.max_airspeed_mps = io.max_airspeed_mps[c];
+      kc.max_turn_accel_mps2 = io.max_turn_accel_mps2[c];
+      kc.max_turn_rate_rad_s = io.max_turn_rate_rad_s[c];
+      kc.max_gamma_rate_rad_s = io.max_gamma_rate_rad_s[c];
+      kc.max_airspeed_rate_mps2 = io.max_airspeed_rate_mps2[c];
+      s[c - c0] = {io.heading_rad[c], io.gamma_rad[c], io.airspeed_mps[c], io.turn_rate_rad_s[c]};
+      cmd[c - c0] = stages::command_from_accel(kc, io.v_x_mps[c], io.v_y_mps[c], io.u_x_mps2[c], io.u_y_mps2[c],
+                                               io.horizon_s[c], io.wind_est_x_mps[c], io.wind_est_y_mps[c],
+                                               io.tan_gamma_cmd[c], io.heading_rad[c]);
+    }
+    for (int c = c0; c < end; ++c)
+      if (io.active[c]) stages::actuate(k[c - c0], cmd[c - c0], dt_s, s[c - c0]);
+    for (int c = c0; c < end; ++c) {
+      if (!io.active[c]) continue;
+      const stages::Attitude<double>& sc = s[c - c0];
+      stages::air_velocity(sc, io.va_x_mps[c], io.va_y_mps[c], io.va_z_mps[c], io.va_h_mps[c]);
+      io.heading_rad[c] = sc.heading_rad;
+      io.gamma_rad[c] = sc.gamma_rad;
+      io.airspeed_mps[c] = sc.airspeed_mps;
+      io.turn_rate_rad_s[c] = sc.turn_rate_rad_s;
+      io.max_turn_accel_seen_mps2[c] =
+          lane::max(io.max_turn_accel_seen_mps2[c], lane::abs(sc.turn_rate_rad_s) * sc.airspeed_mps);
+    }
+  }
+}
+
 void actuate(const ActuateIo& io, double dt_s) {
+  if constexpr (W == 1) {
+    actuate_scalar(io, dt_s);
+    return;
+  }
   for (int c = 0; c < io.n_parafoils; c += W) {
     const auto active = lane::load_mask_as<V>(io.active + c);
     if (!lane::any(active)) continue;
@@ -65,6 +114,30 @@ void actuate(const ActuateIo& io, double dt_s) {
 // parafoil: its pairs with a lower partner, then with a higher one).
 void pairs(const PairIo& io, const PairParams& prm) {
   const int n = io.n_parafoils, np = io.n_pairs, lanes = padded(np);
+  const stages::PushParams pp{prm.cutoff_sq_m2, prm.lookahead_s, prm.lookahead_sq_s2};
+  if constexpr (W == 1) {
+    // A pair at a time needs no layout: each push is summed as it is made,
+    // in the same order as below.
+    for (int k = 0; k < n; ++k) {
+      io.rep_x_m[k] = io.rep_y_m[k] = 0.0;
+      io.nearest_sq_m2[k] = 1e60;
+    }
+    for (int s = 0; s < np; ++s) {
+      const int i = io.first[s], j = io.second[s];
+      const stages::Push<double> p = stages::push<double>(
+          (io.active[i] & io.active[j]) != 0, io.p_x_m[i] - io.p_x_m[j], io.p_y_m[i] - io.p_y_m[j],
+          io.p_z_m[i] - io.p_z_m[j], io.v_x_mps[i] - io.v_x_mps[j], io.v_y_mps[i] - io.v_y_mps[j],
+          io.v_z_mps[i] - io.v_z_mps[j], pp);
+      if (p.near_sq < io.nearest_sq_m2[i]) io.nearest_sq_m2[i] = p.near_sq;
+      if (p.near_sq < io.nearest_sq_m2[j]) io.nearest_sq_m2[j] = p.near_sq;
+      if (!p.close) continue;
+      io.rep_x_m[i] += p.w_x;
+      io.rep_y_m[i] += p.w_y;
+      io.rep_x_m[j] -= p.w_x;
+      io.rep_y_m[j] -= p.w_y;
+    }
+    return;
+  }
   double* dpx = io.scratch;
   double* dpy = dpx + lanes;
   double* dpz = dpy + lanes;
@@ -90,7 +163,6 @@ void pairs(const PairIo& io, const PairParams& prm) {
     valid[s] = 0;
     dpx[s] = dpy[s] = dpz[s] = dvx[s] = dvy[s] = dvz[s] = 1.0;
   }
-  const stages::PushParams pp{prm.cutoff_sq_m2, prm.lookahead_s, prm.lookahead_sq_s2};
   for (int c = 0; c < np; c += W) {
     const stages::Push<V> p =
         stages::push<V>(lane::load_mask_as<V>(valid + c), load_as<V>(dpx + c), load_as<V>(dpy + c), load_as<V>(dpz + c),

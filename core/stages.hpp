@@ -62,7 +62,7 @@ PFMC_LANE_INLINE Command<V> command_from_accel(const VehicleConsts<V>& k, V v_x,
   const V a_y = (v_y + u_y * horizon_s) - w_y;
   const V a_h2 = a_x * a_x + a_y * a_y;
   Command<V> c;
-  c.heading_rad = select(a_h2 > 1e-18, fm::atan2(a_y, a_x), heading_rad);
+  c.heading_rad = lane::choose(a_h2 > 1e-18, [&] { return fm::atan2(a_y, a_x); }, [&] { return heading_rad; });
   const V slope = lane::clamp(tan_gamma_cmd, k.tan_gamma_steep, k.tan_gamma_shallow);
   c.gamma_rad = fm::atan(slope);
   c.airspeed_mps = lane::clamp(lane::sqrt(a_h2 * (1.0 + slope * slope)), k.min_airspeed_mps, k.max_airspeed_mps);
@@ -78,8 +78,8 @@ PFMC_LANE_INLINE void actuate(const VehicleConsts<V>& k, const Command<V>& cmd, 
   const V lag = lane::min(splat<V>(1.0), dt_s * k.inv_response_time_s);
   const V gain_per_s = select(lag < 1.0, k.inv_response_time_s, splat<V>(1.0 / dt_s));  // lag / Δt
   const V v = lane::max(s.airspeed_mps, splat<V>(1e-3));
-  const V max_rate =
-      select(k.max_turn_accel_mps2 < k.max_turn_rate_rad_s * v, k.max_turn_accel_mps2 / v, k.max_turn_rate_rad_s);
+  const V max_rate = lane::choose(k.max_turn_accel_mps2 < k.max_turn_rate_rad_s * v,
+                                  [&] { return V(k.max_turn_accel_mps2 / v); }, [&] { return k.max_turn_rate_rad_s; });
   const V rate = lane::clamp(wrap_angle(cmd.heading_rad - s.heading_rad) * gain_per_s, -max_rate, max_rate);
   s.heading_rad = wrap_angle(s.heading_rad + rate * dt_s);
   s.turn_rate_rad_s = rate;
@@ -134,6 +134,7 @@ PFMC_LANE_INLINE Push<V> push(lane::Mask<V> m, V px, V py, V pz, V qx, V qy, V q
   // (both sides are non-negative) so that no root is taken.
   const V excess = (dp2 - prm.cutoff_sq_m2) - dv2 * prm.lookahead_sq_s2;
   m = lane::Mask<V>(m & !((excess > 0.0) & (excess * excess > reach * dv2)));
+  if (!lane::any(m)) return Push<V>{V{}, V{}, splat<V>(1e60), m};  // what the lines below would give
   const V dot = (px * qx + py * qy) + pz * qz;
   const V tstar = select(dv2 > 1e-12, lane::clamp(-dot / dv2, V{}, splat<V>(prm.lookahead_s)), V{});
   const V sx = px + qx * tstar, sy = py + qy * tstar, sz = pz + qz * tstar;

@@ -51,19 +51,24 @@ const double* column(const std::vector<double>& a, int np, int c) {
 /// where they have barely moved, so that re-sorting them is one pass.
 /// With `slack_m`, the reach of a pair (i, j) is reach_m + slack_m[i] +
 /// slack_m[j], every slack at most max_slack_m.
-void near_pairs(const Model& m, State& s, const double* x_m, const double* y_m, const double* pz, double reach_m,
+/// False when `out` is the last call's list, unchanged.
+bool near_pairs(const Model& m, State& s, const double* x_m, const double* y_m, const double* pz, double reach_m,
                 const double* slack_m, double max_slack_m, State::Sweep& sw, std::vector<std::int64_t>& out) {
   const int n = m.n;
-  out.clear();
   const bool sweep = n > m.all_pairs_up_to && reach_m < std::numeric_limits<double>::max();
-  if (!sweep) {  // every airborne pair
+  if (!sweep) {  // every airborne pair: a new list only when one has landed
+    if (sw.listed_airborne == s.n_airborne) return false;
+    sw.listed_airborne = s.n_airborne;
+    out.clear();
     for (int i = 0; i < n; ++i) {
       if (!s.airborne[i]) continue;
       for (int j = i + 1; j < n; ++j)
         if (s.airborne[j]) out.push_back(pair_key(i, j));
     }
-    return;
+    return true;
   }
+  sw.listed_airborne = -1;
+  out.clear();
   // Sort and sweep along the formation's longer horizontal axis: a pair
   // further apart than the reach along it is further apart than the reach.
   // The axis changes only when the other is half as long again, so that the
@@ -132,6 +137,7 @@ void near_pairs(const Model& m, State& s, const double* x_m, const double* y_m, 
       out[b] = v;
     }
   }
+  return true;
 }
 
 /// Sets parafoil i's terrain hold-off for a margin found at (x, y): of a few
@@ -443,13 +449,14 @@ void separate(const Model& m, State& s) {
     }
     if (std::isfinite(F.repulsion_cutoff_m + 2.0 * max_slack_m)) reach_m = F.repulsion_cutoff_m;
   }
-  near_pairs(m, s, s.pair_p.data(), s.pair_p.data() + n, s.pair_p.data() + 2 * n, reach_m, s.pair_slack_m.data(),
-             max_slack_m, s.sweep_separate, s.pair_keys);
-  s.pair_first.clear();
-  s.pair_second.clear();
-  for (std::int64_t key : s.pair_keys) {
-    s.pair_first.push_back(first_of(key));
-    s.pair_second.push_back(second_of(key));
+  if (near_pairs(m, s, s.pair_p.data(), s.pair_p.data() + n, s.pair_p.data() + 2 * n, reach_m, s.pair_slack_m.data(),
+                 max_slack_m, s.sweep_separate, s.pair_keys)) {
+    s.pair_first.clear();
+    s.pair_second.clear();
+    for (std::int64_t key : s.pair_keys) {
+      s.pair_first.push_back(first_of(key));
+      s.pair_second.push_back(second_of(key));
+    }
   }
   lanes::PairIo io;
   io.n_parafoils = n;

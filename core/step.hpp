@@ -125,6 +125,7 @@ struct State {
   struct Sweep {
     bool along_y = false;
     std::vector<int> order;
+    int listed_airborne = -1;  ///< without a sweep: the airborne count the list was made for
   };
   Sweep sweep_separate, sweep_events;
   std::vector<int> bucket_count;                ///< n + 1, the neighbour search's counting sort
