@@ -122,18 +122,25 @@ struct PushParams {
   double lookahead_sq_s2;
 };
 
+/// Whether a pair at squared distance dp2 closing at squared speed dv2 stays
+/// outside the cut-off for the whole look-ahead: |dp| > c + |dv| T, squared
+/// twice (both sides are non-negative) so that no root is taken. The
+/// neighbour search (core/step.cpp) drops the pairs this rejects.
+template <class V>
+PFMC_LANE_INLINE auto out_of_reach(V dp2, V dv2, const PushParams& prm) {
+  const double reach = 4.0 * prm.cutoff_sq_m2 * prm.lookahead_sq_s2;
+  const V excess = (dp2 - prm.cutoff_sq_m2) - dv2 * prm.lookahead_sq_s2;
+  return (excess > 0.0) & (excess * excess > reach * dv2);
+}
+
 /// For a pair with relative position p and velocity q (first minus second),
 /// valid where `m`: the closest approach within the look-ahead and, inside
 /// the cut-off, the push along the horizontal direction at closest approach
 /// (else of now, else across the relative velocity, else a fixed one).
 template <class V>
 PFMC_LANE_INLINE Push<V> push(lane::Mask<V> m, V px, V py, V pz, V qx, V qy, V qz, const PushParams& prm) {
-  const double reach = 4.0 * prm.cutoff_sq_m2 * prm.lookahead_sq_s2;
   const V dp2 = (px * px + py * py) + pz * pz, dv2 = (qx * qx + qy * qy) + qz * qz;
-  // Out of reach within the look-ahead, |dp| > c + |dv| T, squared twice
-  // (both sides are non-negative) so that no root is taken.
-  const V excess = (dp2 - prm.cutoff_sq_m2) - dv2 * prm.lookahead_sq_s2;
-  m = lane::Mask<V>(m & !((excess > 0.0) & (excess * excess > reach * dv2)));
+  m = lane::Mask<V>(m & !out_of_reach(dp2, dv2, prm));
   if (!lane::any(m)) return Push<V>{V{}, V{}, splat<V>(1e60), m};  // what the lines below would give
   const V dot = (px * qx + py * qy) + pz * qz;
   const V tstar = select(dv2 > 1e-12, lane::clamp(-dot / dv2, V{}, splat<V>(prm.lookahead_s)), V{});

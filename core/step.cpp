@@ -104,8 +104,10 @@ bool near_pairs(const Model& m, State& s, const double* x_m, const double* y_m, 
   auto with_margin = [](double r) { return r * (1.0 + 1e-6) + 1e-3; };
   std::vector<int>& count = s.bucket_count;  // pairs per first index, then where each bucket starts
   std::fill(count.begin(), count.end(), 0);
-  std::vector<std::int64_t>& found = s.pair_found;
-  found.clear();
+  // Every candidate is written and kept or not by the count: which pass is
+  // unpredictable, and a branch on it cost more than the test.
+  std::vector<std::int64_t>& found = s.pair_found;  // room for every pair
+  std::size_t n_found = 0;
   const std::size_t cnt = by_x.size();
   for (std::size_t a = 0; a < cnt; ++a) {
     const int i = by_x[a];
@@ -117,17 +119,18 @@ bool near_pairs(const Model& m, State& s, const double* x_m, const double* y_m, 
       if (dx > row_reach_m) break;
       const double dy = py[j] - py[i], dz = pz[j] - pz[i];
       const double r = with_margin(slack_m ? base_m + slack_m[j] : base_m);
-      if ((dx * dx + dy * dy) + dz * dz > r * r) continue;
+      const bool keep = (dx * dx + dy * dy) + dz * dz <= r * r;
       const int lo = std::min(i, j), hi = std::max(i, j);
-      found.push_back(pair_key(lo, hi));
-      ++count[lo + 1];
+      found[n_found] = pair_key(lo, hi);
+      n_found += keep;
+      count[lo + 1] += keep;
     }
   }
   // (i, j) in order, as the sums and the first pair at a minimum depend on
   // it: a counting sort by i, then each (short) bucket by j.
   for (int i = 0; i < n; ++i) count[i + 1] += count[i];
-  out.resize(found.size());
-  for (std::int64_t key : found) out[count[first_of(key)]++] = key;
+  out.resize(n_found);
+  for (std::size_t f = 0; f < n_found; ++f) out[count[first_of(found[f])]++] = found[f];
   for (std::size_t lo = 0, hi = 0; lo < out.size(); lo = hi) {
     const int i = first_of(out[lo]);
     for (hi = lo + 1; hi < out.size() && first_of(out[hi]) == i; ++hi) {
@@ -287,7 +290,7 @@ State initial_state(const Model& m) {
   s.sweep_separate.order.reserve(n);
   s.sweep_events.order.reserve(n);
   s.bucket_count.assign(n + 1, 0);
-  s.pair_found.reserve(max_pairs);
+  s.pair_found.assign(max_pairs, 0);
   s.event_x_m.resize(n);
   s.event_y_m.resize(n);
   s.event_z_m.resize(n);
