@@ -88,32 +88,26 @@ TEST(Extending, EveryGustModelIsReadDrawnAndRecorded) {
 }
 
 TEST(Extending, EveryGuidanceModeIsReadAndFliesItsOwnLaw) {
-  std::set<double> flights;  // the leader's touchdown x, one per law
+  std::set<double> flights;  // the leader's touchdown, one value per law
   int laws = 0;
-  for (const auto& row : pfmc::kGuidanceModes) {
-    SCOPED_TRACE(row.name);
-    json j = base_scenario();
-    j["svv"] = {{"mode", row.name}};
-    const pfmc::Scenario sc = parse(j);
-    EXPECT_EQ(sc.svv.mode, row.value);
-    const pfmc::RunResult r = pfmc::simulate(sc, pfmc::nominal_inputs(sc, 1));
-    ASSERT_FALSE(std::isnan(r.touchdown_m[0].x()));
-    flights.insert(r.touchdown_m[0].y() + 1e3 * r.flight_time_s);
-    ++laws;
-  }
-  for (const auto& row : pfmc::kEnergyModes) {
-    SCOPED_TRACE(row.name);
-    json j = base_scenario();
-    j["energy"] = {{"mode", row.name}};
-    const pfmc::Scenario sc = parse(j);
-    EXPECT_EQ(sc.energy.mode, row.value);
-    const pfmc::RunResult r = pfmc::simulate(sc, pfmc::nominal_inputs(sc, 1));
-    ASSERT_FALSE(std::isnan(r.touchdown_m[0].x()));
-    flights.insert(r.touchdown_m[0].y() + 1e3 * r.flight_time_s);
-    ++laws;
-  }
+  // Every row of `table`, set at `block`/mode, arrives in the scenario (`field`) and flies.
+  auto fly_each = [&](const auto& table, const char* block, auto field) {
+    for (const auto& row : table) {
+      SCOPED_TRACE(row.name);
+      json j = base_scenario();
+      j[block] = {{"mode", row.name}};
+      const pfmc::Scenario sc = parse(j);
+      EXPECT_EQ(field(sc), row.value);
+      const pfmc::RunResult r = pfmc::simulate(sc, pfmc::nominal_inputs(sc, 1));
+      ASSERT_FALSE(std::isnan(r.touchdown_m[0].x()));
+      flights.insert(r.touchdown_m[0].y() + 1e3 * r.flight_time_s);
+      ++laws;
+    }
+  };
+  fly_each(pfmc::kGuidanceModes, "svv", [](const pfmc::Scenario& sc) { return sc.svv.mode; });
+  fly_each(pfmc::kEnergyModes, "energy", [](const pfmc::Scenario& sc) { return sc.energy.mode; });
   // The default scenario is one of these runs (svv with loiter_final), so
-  // together they are laws + 1 runs but laws distinct flights.
+  // together they are laws runs but laws − 1 distinct flights.
   EXPECT_EQ(static_cast<int>(flights.size()), laws - 1);
 }
 
