@@ -452,8 +452,53 @@ void separate(const Model& m, State& s) {
     }
     if (std::isfinite(F.repulsion_cutoff_m + 2.0 * max_slack_m)) reach_m = F.repulsion_cutoff_m;
   }
-  if (near_pairs(m, s, s.pair_p.data(), s.pair_p.data() + n, s.pair_p.data() + 2 * n, reach_m, s.pair_slack_m.data(),
-                 max_slack_m, s.sweep_separate, s.pair_keys)) {
+  // The list is made with a skin and kept while it is still a superset of the
+  // pairs in reach. A pair left out was further apart at the list's step than
+  // cut-off + skin + its two slacks then; since then each parafoil i has moved
+  // u_i relative to any common displacement (the mean is used) and its slack
+  // has grown by at most s_i − s0_i, so the pair is still out of reach while
+  // the two largest e_i = u_i + s_i − s0_i sum to less than the skin. A pair
+  // kept that is out of reach now the push rejects itself, adding exactly
+  // nothing, so the record does not depend on when the list is made.
+  bool list_kept = false;
+  if (reach_m < std::numeric_limits<double>::max() && s.list_made) {
+    double dx = 0.0, dy = 0.0, dz = 0.0;
+    int up = 0;
+    for (int i = 0; i < n; ++i) {
+      if (!s.airborne[i]) continue;
+      dx += s.pair_p[i] - s.list_p0[i];
+      dy += s.pair_p[n + i] - s.list_p0[n + i];
+      dz += s.pair_p[2 * n + i] - s.list_p0[2 * n + i];
+      ++up;
+    }
+    dx /= up;
+    dy /= up;
+    dz /= up;
+    double e1 = 0.0, e2 = 0.0;  // the two largest e_i (a landed parafoil's pairs push no more)
+    for (int i = 0; i < n; ++i) {
+      if (!s.airborne[i]) continue;
+      const double ux = s.pair_p[i] - s.list_p0[i] - dx, uy = s.pair_p[n + i] - s.list_p0[n + i] - dy,
+                   uz = s.pair_p[2 * n + i] - s.list_p0[2 * n + i] - dz;
+      const double e = std::sqrt(ux * ux + uy * uy + uz * uz) + (s.pair_slack_m[i] - s.list_slack0_m[i]);
+      if (e > e1) {
+        e2 = e1;
+        e1 = e;
+      } else if (e > e2) {
+        e2 = e;
+      }
+    }
+    list_kept = e1 + e2 < Model::kPairSkin_m * (1.0 - 1e-6) - 1e-3;  // finite, and inside the skin with room for rounding
+  }
+  if (!list_kept &&
+      near_pairs(m, s, s.pair_p.data(), s.pair_p.data() + n, s.pair_p.data() + 2 * n,
+                 reach_m < std::numeric_limits<double>::max() ? reach_m + Model::kPairSkin_m : reach_m,
+                 s.pair_slack_m.data(), max_slack_m, s.sweep_separate, s.pair_keys)) {
+    s.list_made = reach_m < std::numeric_limits<double>::max();
+    ++s.pair_lists_made;
+    if (s.list_made) {
+      s.list_p0 = s.pair_p;
+      s.list_slack0_m = s.pair_slack_m;
+    }
     s.pair_first.clear();
     s.pair_second.clear();
     for (std::int64_t key : s.pair_keys) {

@@ -44,6 +44,9 @@ struct Model {
   const lanes::Kernels& kernels;
   /// Formations up to this size look at every pair: a sort costs more than it saves.
   static constexpr int kAllPairsUpTo = 12;
+  /// Larger formations' pair lists are made this much wider than the reach and
+  /// kept while the parafoils' relative motion stays inside it [m].
+  static constexpr double kPairSkin_m = 20.0;
   int all_pairs_up_to = kAllPairsUpTo;  ///< or every formation, for PairSearch::all
   Graph graph;
   ObstacleFinder obstacles;
@@ -117,6 +120,9 @@ struct State {
   std::vector<double> act_in;         ///< the actuation's seven input columns (np each)
   std::vector<double> pair_p, pair_v, pair_out, pair_scratch;
   std::vector<double> pair_slack_m;  ///< deviation from the mean velocity × look-ahead [m]
+  bool list_made = false;              ///< pair_keys is a list made with the skin (formations over 12)
+  std::vector<double> list_p0, list_slack0_m;  ///< positions (as pair_p) and slacks when it was made [m]
+  std::int64_t pair_lists_made = 0;    ///< how often the separation stage made its pair list
   std::vector<std::int64_t> pair_masks;
   std::vector<std::int32_t> pair_first, pair_second;
   std::vector<std::int64_t> pair_keys, event_keys;  ///< pairs looked at, (i << 32) | j

@@ -14,6 +14,7 @@
 
 #include "bench/column_formation.hpp"
 #include "core/simulate.hpp"
+#include "core/step.hpp"
 #include "montecarlo/config.hpp"
 #include "montecarlo/record.hpp"
 
@@ -71,3 +72,37 @@ TEST(LargeFormation, AHundredParafoilsFormUpAndSeparate_Sec6) {
 }
 
 }  // namespace
+
+TEST(LargeFormation, AKeptPairListPushesExactlyAsAFreshSearchAtEveryStep_Eq22_Eq23) {
+  // The separation stage keeps its pair list (made with a skin) for as long as
+  // the relative motion allows. Step by step, its pushes and nearest distances
+  // must be those of looking at every pair, to the bit; and the list must
+  // really be kept for most steps, or this checks nothing.
+  for (const auto& [n, spacing_m] : {std::pair{30, 22.0}, {48, 60.0}}) {
+    pfmc::Scenario sc = pfmc::bench::column_formation(paper("strong"), n, 4, spacing_m);
+    sc.gusts.field = pfmc::GustField::independent;
+    const pfmc::RunInputs in = pfmc::nominal_inputs(sc, 2);
+    const pfmc::Model kept = pfmc::compile_model(sc, in, pfmc::lanes::widest_isa(), pfmc::PairSearch::near);
+    const pfmc::Model every = pfmc::compile_model(sc, in, pfmc::lanes::widest_isa(), pfmc::PairSearch::all);
+    pfmc::State a = pfmc::initial_state(kept), b = pfmc::initial_state(every);
+    int steps = 0, mismatches = 0;
+    while (pfmc::begin_step(kept, a) && pfmc::begin_step(every, b)) {
+      for (auto* stage : {&pfmc::sense, &pfmc::guide, &pfmc::separate}) {
+        stage(kept, a);
+        stage(every, b);
+      }
+      for (int i = 0; i < n; ++i)
+        mismatches += !(a.rep_m[i] == b.rep_m[i]) || a.nearest_sq_m2[i] != b.nearest_sq_m2[i];
+      for (auto* stage : {&pfmc::control, &pfmc::actuate, &pfmc::integrate, &pfmc::events}) {
+        stage(kept, a);
+        stage(every, b);
+      }
+      ++steps;
+    }
+    EXPECT_EQ(mismatches, 0) << n << " parafoils";
+    EXPECT_GT(steps, 2000);
+    EXPECT_LT(a.pair_lists_made, steps / 3) << n << " parafoils: the list is kept for most steps";
+    EXPECT_GT(a.pair_lists_made, 10) << n << " parafoils: and made again when the formation moves";
+    std::cout << n << " parafoils: " << a.pair_lists_made << " pair lists in " << steps << " steps\n";
+  }
+}
