@@ -1,9 +1,11 @@
 #include "core/terrain.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <cmath>
 
 #include "core/fastmath.hpp"
+#include "core/vehicle.hpp"
 
 namespace pfmc {
 
@@ -16,6 +18,101 @@ double terrain_height_m(const TerrainParams& terrain, double x_m, double y_m) {
     if (q < 25.0) h += pk.height_m * fm::exp(-q);  // exp(-25) < 1.4e-11: below a micrometre for any peak
   }
   return h;
+}
+
+Vec2 terrain_gradient(const TerrainParams& terrain, double x_m, double y_m) {
+  Vec2 g = Vec2::Zero();
+  for (const Peak& pk : terrain.peaks) {
+    const double u = (x_m - pk.x_m) / pk.xs_m;
+    const double v = (y_m - pk.y_m) / pk.ys_m;
+    const double q = u * u + v * v;
+    if (q >= 25.0) continue;
+    const double e = pk.height_m * fm::exp(-q);
+    g += Vec2(-2.0 * u / pk.xs_m * e, -2.0 * v / pk.ys_m * e);
+  }
+  return g;
+}
+
+ContourDistance contour_distance(const TerrainParams& terrain, const Vec2& p_m, double level_m, double reach_m,
+                                 int rays, double tolerance_m) {
+  ContourDistance out;
+  if (terrain.peaks.empty() || rays < 4) return out;
+  // f > 0 inside the region.
+  auto f = [&](const Vec2& q) { return terrain_height_m(terrain, q.x(), q.y()) - terrain.base_m - level_m; };
+  double scale_m = std::numeric_limits<double>::infinity();
+  for (const Peak& pk : terrain.peaks) scale_m = std::min({scale_m, pk.xs_m, pk.ys_m});
+  const double step_m = std::min(scale_m / 4.0, reach_m / 16.0);
+  const bool inside = f(p_m) > 0.0;
+  // The first crossing of the level along each ray, each then slid to the
+  // nearest point of its stretch of the curve: one ray's nearest stretch may
+  // not hold the nearest point, where two lobes of the region face p.
+  double best = std::numeric_limits<double>::infinity();
+  std::vector<Vec2> crossings;
+  for (int k = 0; k < rays; ++k) {
+    const double a = 2.0 * kPi * k / rays;
+    const Vec2 d(std::cos(a), std::sin(a));
+    double r0 = 0.0;
+    for (double r1 = step_m; r0 < reach_m; r1 += step_m) {
+      if ((f(p_m + r1 * d) > 0.0) != inside) {
+        double lo = r0, hi = r1;  // the crossing, to well below the tolerance
+        while (hi - lo > 0.01 * tolerance_m) {
+          const double mid = 0.5 * (lo + hi);
+          ((f(p_m + mid * d) > 0.0) != inside ? hi : lo) = mid;
+        }
+        crossings.push_back(p_m + hi * d);
+        best = std::min(best, hi);
+        break;
+      }
+      r0 = r1;
+    }
+  }
+  if (!(best <= reach_m)) return out;
+  // Newton steps along the gradient onto the level curve; false if they do not get there.
+  auto project = [&](Vec2& c) {
+    for (int n = 0; n < 12 && !(std::fabs(f(c)) < 1e-9); ++n) {
+      const Vec2 gc = terrain_gradient(terrain, c.x(), c.y());
+      if (gc.squaredNorm() < 1e-18) return false;
+      c -= gc * (f(c) / gc.squaredNorm());
+    }
+    return std::fabs(f(c)) < 1e-6;
+  };
+  auto slide = [&](Vec2 q) {
+    const Vec2 start = q;
+    if (!project(q)) q = start;
+    // Slide along the level curve toward p: the closest point has its normal
+    // through p. Each round moves q toward p's foot on the tangent, then back
+    // onto the curve, while that brings it closer.
+    for (int it = 0; it < 50; ++it) {
+      const Vec2 g = terrain_gradient(terrain, q.x(), q.y());
+      if (g.squaredNorm() < 1e-18) break;
+      const Vec2 t(-g.y(), g.x());
+      const Vec2 step = t * (t.dot(p_m - q) / t.squaredNorm());
+      // The tangent's foot overshoots where the curve bends away from p:
+      // halve the step until the point on the curve is closer.
+      bool moved = false;
+      for (double frac = 1.0; frac > 1e-3 && !moved; frac *= 0.5) {
+        Vec2 c = q + frac * step;
+        if (project(c) && (c - p_m).norm() < (q - p_m).norm()) {
+          moved = (c - q).norm() >= 0.01 * tolerance_m;
+          q = c;
+          if (!moved) break;
+        }
+      }
+      if (!moved) break;
+    }
+    return q;
+  };
+  Vec2 q = crossings.front();
+  for (const Vec2& x : crossings) {
+    const Vec2 c = slide(x);
+    if ((c - p_m).norm() < (q - p_m).norm()) q = c;
+  }
+  const Vec2 g = terrain_gradient(terrain, q.x(), q.y());
+  out.found = true;
+  out.boundary_m = q;
+  out.distance_m = inside ? -(q - p_m).norm() : (q - p_m).norm();
+  out.outward = g.squaredNorm() > 0.0 ? Vec2(-g / g.norm()) : Vec2((p_m - q).normalized());
+  return out;
 }
 
 double terrain_upper_bound_m(const TerrainParams& terrain, double x_m, double y_m) {

@@ -11,6 +11,31 @@ namespace pfmc {
 /// h(x, y) of Eq. 9 [m].
 double terrain_height_m(const TerrainParams& terrain, double x_m, double y_m);
 
+/// The summed terrain's gradient ∇h at (x, y) [m/m].
+Vec2 terrain_gradient(const TerrainParams& terrain, double x_m, double y_m);
+
+/// Where the summed terrain rises above a level near a point: the boundary
+/// of {(x, y) : h(x, y) − h0 > level_m}, the super-level set of the whole of
+/// Eq. 9 (so a saddle between two peaks above the level joins them into one
+/// region).
+struct ContourDistance {
+  bool found = false;           ///< a boundary within reach_m
+  double distance_m = 0.0;      ///< signed horizontal distance to it: negative inside the region
+  Vec2 boundary_m = Vec2::Zero();  ///< the nearest boundary point found
+  Vec2 outward = Vec2::Zero();  ///< unit normal there, away from the region (−∇h/|∇h|)
+};
+
+/// The nearest boundary point within reach_m of p, by a ray search (one ray
+/// every 360°/rays, marched in steps no longer than a quarter of the
+/// narrowest peak's scale, each crossing bisected) refined by projecting
+/// along the level curve. The reported distance is never more than
+/// tolerance_m beyond the true one where the region's boundary turns no
+/// tighter than the peaks' scales (tests/test_terrain.cpp samples h around p
+/// to check it). Not yet used by the guidance, which still takes one
+/// obstacle per peak (docs/model.md §4).
+ContourDistance contour_distance(const TerrainParams& terrain, const Vec2& p_m, double level_m, double reach_m,
+                                 int rays = 64, double tolerance_m = 0.5);
+
 /// The widest obstacle a peak can make at any altitude [m]: its foot contour
 /// s·sqrt(ln(1/κ)), or the cylinder radius.
 double widest_obstacle_radius_m(const TerrainParams& terrain, const Peak& peak);

@@ -415,3 +415,84 @@ TEST(Terrain, BoundMovesNoFasterThanItsLocalSlopeWithinTheReach_Eq9) {
   // q = 9.75379, P = 212.979, P′ = 58.3220, g = 2·3.12311·58.3220/212.979² = 0.00803113, times 500/100.
   EXPECT_NEAR(bound.slope_within(0.0, 0.0, 100.0), 6.375 + 5.0 * 0.00803113, 1e-6);
 }
+
+// ---- the summed terrain's contour (docs/model.md §4) -------------------------
+
+namespace {
+pfmc::TerrainParams peaks_at(std::initializer_list<pfmc::Peak> peaks) {
+  pfmc::TerrainParams t;
+  t.peaks = peaks;
+  return t;
+}
+}  // namespace
+
+TEST(ContourDistance, AnIsolatedPeakIsTheClosedFormCircle_Eq9) {
+  // h = H e^{−r²/s²} is above the level inside r_b = s sqrt(ln(H / level)).
+  const pfmc::TerrainParams t = peaks_at({{0.0, 0.0, 1000.0, 300.0, 300.0}});
+  const double r_b = 300.0 * std::sqrt(std::log(1000.0 / 400.0));  // 287.17 m
+  const pfmc::Vec2 outside(600.0, 200.0), inside(100.0, 0.0);
+  const pfmc::ContourDistance a = pfmc::contour_distance(t, outside, 400.0, 1000.0);
+  ASSERT_TRUE(a.found);
+  EXPECT_NEAR(a.distance_m, outside.norm() - r_b, 0.5);
+  EXPECT_NEAR((a.outward - outside.normalized()).norm(), 0.0, 1e-3) << "outward is radial";
+  const pfmc::ContourDistance b = pfmc::contour_distance(t, inside, 400.0, 1000.0);
+  ASSERT_TRUE(b.found);
+  EXPECT_NEAR(b.distance_m, 100.0 - r_b, 0.5) << "negative inside";
+  EXPECT_NEAR((b.outward - pfmc::Vec2(1.0, 0.0)).norm(), 0.0, 1e-3);
+  EXPECT_FALSE(pfmc::contour_distance(t, outside, 400.0, 200.0).found) << "nothing within a 200 m reach";
+}
+
+TEST(ContourDistance, TwoPeaksWithASaddleAboveTheLevelAreOneWall_Eq9) {
+  // Two 1000 m peaks 400 m apart (s = 200 m): the saddle between them stands
+  // 2000/e = 735.8 m high, above a 400 m level, so the gap is inside the
+  // region, 156.1 m from its edge across the wall. One circle per peak
+  // (radius 200 sqrt(ln 2.5) = 191.4 m) leaves the gap 8.6 m outside both.
+  const pfmc::TerrainParams t = peaks_at({{-200.0, 0.0, 1000.0, 200.0, 200.0}, {200.0, 0.0, 1000.0, 200.0, 200.0}});
+  const double y_b = 200.0 * std::sqrt(std::log(2000.0 / std::exp(1.0) / 400.0));  // 156.13 m
+  const pfmc::ContourDistance gap = pfmc::contour_distance(t, pfmc::Vec2(0.0, 0.0), 400.0, 1000.0);
+  ASSERT_TRUE(gap.found);
+  EXPECT_NEAR(gap.distance_m, -y_b, 0.5);
+  EXPECT_GT(200.0 - 200.0 * std::sqrt(std::log(2.5)), 0.0) << "the per-peak rule's gap";
+  // Seen from across the wall: the waist at the saddle puts the nearest edge
+  // beside it, not on the axis (at x = ±100 m the edge is at y = 178.1 m,
+  // 433.6 m away, against 443.9 m to the saddle's). Brute force on a 0.5 m grid.
+  const pfmc::Vec2 p(0.0, 600.0);
+  double nearest = 1e9;
+  for (double x = -400.0; x <= 400.0; x += 0.5)
+    for (double y = 0.0; y <= 300.0; y += 0.5)
+      if (pfmc::terrain_height_m(t, x, y) > 400.0) nearest = std::min(nearest, (pfmc::Vec2(x, y) - p).norm());
+  ASSERT_LT(nearest, 600.0 - y_b - 5.0);
+  const pfmc::ContourDistance across = pfmc::contour_distance(t, p, 400.0, 1000.0);
+  ASSERT_TRUE(across.found);
+  EXPECT_NEAR(across.distance_m, nearest, 0.5);
+}
+
+TEST(ContourDistance, NeverPlacesTheBoundaryFartherThanItIs_Eq9) {
+  // Three overlapping anisotropic peaks; from points all around, no ground
+  // above the level may lie closer than the reported distance less the
+  // tolerance (h sampled on a polar grid), and the reported point is on the contour.
+  const pfmc::TerrainParams t = peaks_at({{0.0, 0.0, 1200.0, 350.0, 220.0},
+                                          {420.0, 260.0, 900.0, 180.0, 300.0},
+                                          {-300.0, 380.0, 700.0, 250.0, 250.0}});
+  const double level = 350.0;
+  int checked = 0;
+  for (int k = 0; k < 24; ++k) {
+    const double a = 2.0 * M_PI * k / 24.0;
+    for (double r : {700.0, 1000.0}) {
+      const pfmc::Vec2 p(100.0 + r * std::cos(a), 150.0 + r * std::sin(a));
+      const pfmc::ContourDistance c = pfmc::contour_distance(t, p, level, 2000.0);
+      ASSERT_TRUE(c.found) << p.transpose();
+      if (c.distance_m <= 0.0) continue;
+      EXPECT_NEAR(pfmc::terrain_height_m(t, c.boundary_m.x(), c.boundary_m.y()) - level, 0.0, 1e-3);
+      const double limit = c.distance_m - 0.5;
+      for (int i = 1; i <= 40; ++i)
+        for (int j = 0; j < 360; ++j) {
+          const double rr = limit * i / 40.0, aa = 2.0 * M_PI * j / 360.0;
+          EXPECT_LE(pfmc::terrain_height_m(t, p.x() + rr * std::cos(aa), p.y() + rr * std::sin(aa)), level)
+              << "ground above the level " << rr << " m from " << p.transpose() << ", reported " << c.distance_m;
+        }
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 40);
+}
