@@ -124,8 +124,9 @@ struct PushParams {
 
 /// Whether a pair at squared distance dp2 closing at squared speed dv2 stays
 /// outside the cut-off for the whole look-ahead: |dp| > c + |dv| T, squared
-/// twice (both sides are non-negative) so that no root is taken. The
-/// neighbour search (core/step.cpp) drops the pairs this rejects.
+/// twice (both sides are non-negative) so that no root is taken. A pair it
+/// rejects adds nothing, so the neighbour search (core/step.cpp) may leave
+/// out any pair beyond its looser bound.
 template <class V>
 PFMC_LANE_INLINE auto out_of_reach(V dp2, V dv2, const PushParams& prm) {
   const double reach = 4.0 * prm.cutoff_sq_m2 * prm.lookahead_sq_s2;

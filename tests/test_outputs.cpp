@@ -106,7 +106,8 @@ TEST(Summary, SimulateAndReplayWriteOneShapeAndReplayReproducesTheRecord) {
 }
 
 TEST(Figures, RunFiguresDrawFromTheSummaryOfSimulateAndOfReplay) {
-  if (!have_matplotlib()) GTEST_SKIP() << "no /usr/bin/python3 with matplotlib";
+  // scripts/setup.sh installs python3-matplotlib: without it the figures are untested, a failure.
+  ASSERT_TRUE(have_matplotlib()) << "no /usr/bin/python3 with matplotlib (bash scripts/setup.sh installs it)";
   const fs::path d = scratch();
   ASSERT_EQ(run("simulate " + kPaper + " --seed 2 --out " + (d / "sim").string(), d).code, 0);
   ASSERT_EQ(run("campaign " + small_campaign(d).string() + " --no-figures --out " + (d / "camp").string(), d).code, 0);
@@ -123,7 +124,8 @@ TEST(Figures, RunFiguresDrawFromTheSummaryOfSimulateAndOfReplay) {
 }
 
 TEST(Figures, CampaignAndCompareFiguresDrawFromTheSchemaAndNotWithoutIt) {
-  if (!have_matplotlib()) GTEST_SKIP() << "no /usr/bin/python3 with matplotlib";
+  // scripts/setup.sh installs python3-matplotlib: without it the figures are untested, a failure.
+  ASSERT_TRUE(have_matplotlib()) << "no /usr/bin/python3 with matplotlib (bash scripts/setup.sh installs it)";
   const fs::path d = scratch();
   ASSERT_EQ(run("campaign " + small_campaign(d).string() + " --no-figures --out " + (d / "camp").string(), d).code, 0);
   ASSERT_EQ(run("compare " + (d / "camp").string() + " --out " + (d / "cmp").string(), d).code, 0);
@@ -148,7 +150,8 @@ TEST(Figures, CampaignAndCompareFiguresDrawFromTheSchemaAndNotWithoutIt) {
 }
 
 TEST(Figures, AFigureThatFailsToDrawIsReportedWithItsCommandAndExitsOne) {
-  if (!have_matplotlib()) GTEST_SKIP() << "no /usr/bin/python3 with matplotlib";
+  // scripts/setup.sh installs python3-matplotlib: without it the figures are untested, a failure.
+  ASSERT_TRUE(have_matplotlib()) << "no /usr/bin/python3 with matplotlib (bash scripts/setup.sh installs it)";
   const fs::path d = scratch();
   ASSERT_EQ(run("campaign " + small_campaign(d).string() + " --no-figures --out " + (d / "camp").string(), d).code, 0);
   const std::string runs = slurp(d / "camp/runs.jsonl"), report = slurp(d / "camp/report.json");
