@@ -12,12 +12,7 @@
 
 namespace {
 
-pfmc::Scenario paper(const char* level) {
-  pfmc::Scenario sc = pfmc::load_scenario(std::string(PFMC_SOURCE_DIR) + "/configs/paper.json");
-  sc.gusts.model = pfmc::GustModelKind::paper;
-  pfmc::apply_gust_level(sc.gusts, level);
-  return sc;
-}
+pfmc::Scenario paper(const char* level) { return pfmc::bench::paper_with_gusts(PFMC_SOURCE_DIR, level); }
 
 void run(benchmark::State& state, const pfmc::Scenario& sc, pfmc::lanes::Isa isa = pfmc::lanes::widest_isa()) {
   std::uint64_t seed = 1;

@@ -3,9 +3,20 @@
 // leader, `spacing_m` apart, each follower listening to the one ahead of it
 // in its column and to its left neighbour (the leader for the first row):
 // the large formations of the benchmarks and of the neighbour-search tests.
+#include <string>
+
 #include "core/scenario.hpp"
+#include "montecarlo/config.hpp"
 
 namespace pfmc::bench {
+
+/// configs/paper.json (under source_dir) flown in the paper gust model at `level`.
+inline Scenario paper_with_gusts(const std::string& source_dir, const char* level) {
+  Scenario sc = load_scenario(source_dir + "/configs/paper.json");
+  sc.gusts.model = GustModelKind::paper;
+  apply_gust_level(sc.gusts, level);
+  return sc;
+}
 
 inline Scenario column_formation(const Scenario& base, int n, int columns, double spacing_m) {
   Scenario sc = base;

@@ -20,12 +20,7 @@
 
 namespace {
 
-pfmc::Scenario paper(const char* level) {
-  pfmc::Scenario sc = pfmc::load_scenario(std::string(PFMC_SOURCE_DIR) + "/configs/paper.json");
-  sc.gusts.model = pfmc::GustModelKind::paper;
-  pfmc::apply_gust_level(sc.gusts, level);
-  return sc;
-}
+pfmc::Scenario paper(const char* level) { return pfmc::bench::paper_with_gusts(PFMC_SOURCE_DIR, level); }
 
 std::string record_of(const pfmc::Scenario& sc, std::uint64_t seed, pfmc::PairSearch search) {
   return pfmc::record_json(pfmc::simulate(sc, pfmc::nominal_inputs(sc, seed), nullptr, pfmc::lanes::widest_isa(), search))
