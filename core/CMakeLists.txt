@@ -23,6 +23,7 @@ endforeach()
 
 add_library(pfmc_core
   terrain.cpp
+  obstacle_field.cpp
   random.cpp
   svv.cpp
   formation.cpp

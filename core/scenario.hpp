@@ -48,15 +48,18 @@ struct Peak {
   double cylinder_radius_m = 0.0;     ///< only used by the `cylinder` obstacle model
 };
 
-enum class ObstacleModel { contour, cylinder };
+/// How the terrain becomes SVV obstacles (docs/model.md §4): regions of the
+/// summed terrain, one circle per peak from its own height alone, or a fixed
+/// cylinder per peak as the paper draws them.
+enum class ObstacleModel { summed, per_peak, cylinder };
 
 /// Terrain of Eq. 9 and the rule that turns its peaks into SVV obstacles (§4).
 struct TerrainParams {
   double base_m = 0.0;                ///< h0
   std::vector<Peak> peaks;
-  ObstacleModel obstacle_model = ObstacleModel::contour;
-  double clearance_margin_m = 50.0;   ///< c: a peak is an obstacle when z - c < h0 + h_i
-  double foot_fraction = 0.05;        ///< κ: contours stop growing at ζ = κ·h_i
+  ObstacleModel obstacle_model = ObstacleModel::summed;
+  double clearance_margin_m = 50.0;   ///< c: ground higher than z − c is obstacle at altitude z
+  double foot_fraction = 0.05;        ///< κ: ground below κ × the highest peak (`summed`; κ·h_i per peak for `per_peak`) is never obstacle
   double strike_height_m = 20.0;      ///< touching ground higher than h0 + this is a terrain strike (landing on a mountain, not the landing area)
 };
 
@@ -113,6 +116,11 @@ struct SvvParams {
   double buffer_m = 200.0;       ///< ΔR
   double epsilon = 1.0;          ///< ε, guidance-field gain
   double min_distance_m = 1.0;   ///< floor on d_i inside an obstacle
+  /// Each obstacle is taken this much drift time nearer: its distance less
+  /// this × the believed wind's speed toward it [s], so that wind carrying a
+  /// parafoil toward a mountain brings the reaction forward and wind away
+  /// from it changes nothing (0: the paper's fields).
+  double lookahead_s = 10.0;
 };
 
 /// One directed edge of the communication graph: `to` receives from `from`.
@@ -167,8 +175,8 @@ struct Named {
   const char* name;
   E value;
 };
-inline constexpr Named<ObstacleModel> kObstacleModels[] = {{"contour", ObstacleModel::contour},
-                                                           {"cylinder", ObstacleModel::cylinder}};
+inline constexpr Named<ObstacleModel> kObstacleModels[] = {
+    {"summed", ObstacleModel::summed}, {"per_peak", ObstacleModel::per_peak}, {"cylinder", ObstacleModel::cylinder}};
 inline constexpr Named<ShearModel> kShearModels[] = {{"none", ShearModel::none}, {"log", ShearModel::log}};
 inline constexpr Named<GustModelKind> kGustModels[] = {
     {"none", GustModelKind::none}, {"paper", GustModelKind::paper}, {"dryden", GustModelKind::dryden}};

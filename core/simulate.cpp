@@ -6,6 +6,7 @@
 #include <string>
 
 #include "core/formation.hpp"
+#include "core/obstacle_field.hpp"
 #include "core/step.hpp"
 
 namespace pfmc {
@@ -105,6 +106,10 @@ void validate(const Scenario& sc, const RunInputs& in) {
     p.positive(v.max_gamma_rate_rad_s, key + ".max_gamma_rate_rad_s");
     p.positive(v.max_airspeed_rate_mps2, key + ".max_airspeed_rate_mps2");
   }
+  p.need(in.terrain.peaks.size() <= static_cast<std::size_t>(ObstacleField::kMaxPeaks), "inputs.terrain.peaks",
+         "at most " + std::to_string(ObstacleField::kMaxPeaks) + " peaks", std::to_string(in.terrain.peaks.size()));
+  p.need(sc.svv.lookahead_s >= 0.0 && std::isfinite(sc.svv.lookahead_s), "scenario.svv.lookahead_s",
+         "a finite number >= 0", Problems::show(sc.svv.lookahead_s));
   for (std::size_t k = 0; k < in.terrain.peaks.size(); ++k) {
     const Peak& q = in.terrain.peaks[k];
     const std::string key = "inputs.terrain.peaks[" + std::to_string(k) + "]";

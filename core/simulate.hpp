@@ -44,7 +44,15 @@ struct RunResult {
   double max_bank_deg = kUnset;
   double flight_time_s = kUnset;             ///< last touchdown (or the end of the run)
   std::int64_t steps = 0;
-  std::vector<std::int64_t> avoidance_steps_per_peak;  ///< parafoil-steps with a non-zero V_P from each peak
+  std::vector<std::int64_t> avoidance_steps_per_peak;  ///< parafoil-steps with a non-zero V_P from each peak (the peak dominating the region's nearest boundary point)
+  std::int64_t avoidance_steps = 0;          ///< parafoil-steps with a non-zero V_P
+  double max_avoidance_mps = 0.0;            ///< largest |V_P| over parafoils and steps
+  double min_contour_distance_m = kUnset;    ///< closest signed distance to an obstacle boundary seen (negative inside); NaN if none was ever in reach
+  /// Per parafoil, for a terrain strike: the leader's phase then (a Phase), else −1.
+  std::vector<std::int8_t> strike_phase;
+  /// Per parafoil, for a terrain strike: 1 if the struck point lay inside the
+  /// obstacle set at the level the parafoil last saw one, 0 if not (or none seen), else −1.
+  std::vector<std::int8_t> strike_seen;
 };
 
 /// What one parafoil did in one step, for trajectory writers and tests.

@@ -160,6 +160,30 @@ void hold_terrain_off(const Model& m, State& s, int i, double x_m, double y_m, d
   s.terrain_skip_m[i] = margin_m;
 }
 
+/// True while the summed obstacle search may be skipped for parafoil i: a
+/// bound found no obstacle within the reach plus a skin, at a level the skin
+/// lower, and the parafoil is still within the skin of where it looked, with
+/// no more wind than the reach allowed for.
+bool hold_obstacles_off(const Model& m, State& s, int i, double wind_mps) {
+  if (m.in.terrain.obstacle_model != ObstacleModel::summed) return false;
+  const double level = obstacle_level_m(m.in.terrain, s.pos_m[i].z());
+  if (s.obstacle_skip_m[i] > 0.0 && level >= s.obstacle_skip_level_m[i] && wind_mps <= s.obstacle_skip_wind_mps[i] &&
+      (s.x_m[i] - s.obstacle_skip_at_m[i]).squaredNorm() < s.obstacle_skip_m[i] * s.obstacle_skip_m[i])
+    return true;
+  const double wind_cap = wind_mps + 5.0;
+  const double reach = m.obstacle_reach_m + m.sc.svv.lookahead_s * wind_cap + Model::kObstacleSkin_m;
+  const double low = level - Model::kObstacleLevelSkin_m;
+  if (m.obstacles.may_reach(s.x_m[i], low, reach)) {
+    s.obstacle_skip_m[i] = -1.0;
+    return false;
+  }
+  s.obstacle_skip_m[i] = Model::kObstacleSkin_m;
+  s.obstacle_skip_at_m[i] = s.x_m[i];
+  s.obstacle_skip_level_m[i] = low;
+  s.obstacle_skip_wind_mps[i] = wind_cap;
+  return true;
+}
+
 }  // namespace
 
 VehicleState State::vehicle(int i) const {
@@ -247,7 +271,13 @@ State initial_state(const Model& m) {
   s.terrain_skip_m.assign(n, -1.0);
   s.terrain_skip_slope.assign(n, 0.0);
   s.terrain_skip_reach_m.assign(n, -1.0);
-  s.obs_buf.resize(static_cast<std::size_t>(n) * std::max(m.n_peaks, 1));
+  s.obs_buf.resize(static_cast<std::size_t>(n) * m.obstacles.capacity());
+  s.obstacle_skip_m.assign(n, -1.0);
+  s.obstacle_skip_level_m.assign(n, 0.0);
+  s.obstacle_skip_wind_mps.assign(n, 0.0);
+  s.obstacle_skip_at_m.assign(n, Vec2::Zero());
+  s.obstacle_track.assign(n, ObstacleTrack{});
+  s.last_seen_level_m.assign(n, kUnset);
   s.field.resize(n);
   s.peak_active.resize(std::max(m.n_peaks, 1));
   s.in_collision.assign(static_cast<std::size_t>(n) * n, 0);
@@ -259,6 +289,8 @@ State initial_state(const Model& m) {
   s.r.touchdown_m.assign(n, Vec3::Constant(kUnset));
   s.r.touchdown_time_s.assign(n, kUnset);
   s.r.avoidance_steps_per_peak.assign(m.n_peaks, 0);
+  s.r.strike_phase.assign(n, -1);
+  s.r.strike_seen.assign(n, -1);
 
   for (int i = 0; i < n; ++i) {
     const ReleaseState& rs = in.release[i];
@@ -356,8 +388,16 @@ void guide(const Model& m, State& s) {
   // a_i: full when a contour is avoidance_lookahead_s away at airspeed, none at
   // the buffer's outer edge, linear between.
   auto guide_one = [&](int i, const Vec2& v_t) {
-    Obstacle* ob = s.obs_buf.data() + static_cast<std::size_t>(i) * std::max(m.n_peaks, 1);
-    const int n_obs = m.obstacles.find(s.x_m[i], s.pos_m[i].z(), m.obstacle_reach_m, ob);
+    const double wind = s.wind_est_mps[i].norm();
+    // Obstacles are looked for as far as the buffer plus the look-ahead's
+    // drift in the wind believed in.
+    const double reach = m.obstacle_reach_m + sc.svv.lookahead_s * wind;
+    Obstacle* ob = s.obs_buf.data() + static_cast<std::size_t>(i) * m.obstacles.capacity();
+    int n_obs = 0;
+    if (hold_obstacles_off(m, s, i, wind))
+      s.obstacle_track[i].age = 0;
+    else
+      n_obs = m.obstacles.find(s.x_m[i], s.pos_m[i].z(), reach, ob, &s.obstacle_track[i]);
     if (n_obs == 0) {  // the usual case: traction alone
       SvvField f;
       f.v_t = v_t;
@@ -366,10 +406,26 @@ void guide(const Model& m, State& s) {
       s.field[i] = f;  // the observer's
       return;
     }
+    s.last_seen_level_m[i] = obstacle_level_m(m.in.terrain, s.pos_m[i].z());
+    for (int q = 0; q < n_obs; ++q) {
+      const double gap = ob[q].distance_m - ob[q].radius_m;
+      if (std::isnan(s.r.min_contour_distance_m) || gap < s.r.min_contour_distance_m) s.r.min_contour_distance_m = gap;
+      // The look-ahead: nearer by what the wind guidance believes in would
+      // carry the parafoil toward it in lookahead_s. Only the wind: the
+      // parafoil's own air velocity is what the field commands, and counting
+      // it too made every approach react early and the formation crowd
+      // (docs/model.md §4).
+      ob[q].distance_m -= sc.svv.lookahead_s * std::max(0.0, -s.wind_est_mps[i].dot(ob[q].away));
+    }
     std::fill(s.peak_active.begin(), s.peak_active.end(), 0);
     s.field[i] = svv_field(sc.svv, v_t, ob, n_obs, s.peak_active.data());
     s.field_total_mps[i] = s.field[i].total();
     for (int p = 0; p < m.n_peaks; ++p) s.r.avoidance_steps_per_peak[p] += s.peak_active[p];
+    const double vp = s.field[i].v_p.norm();
+    if (vp > 0.0) {
+      ++s.r.avoidance_steps;
+      s.r.max_avoidance_mps = std::max(s.r.max_avoidance_mps, vp);
+    }
     double a = 0.0;
     const double full_m = std::max(s.airspeed_mps[i], 1.0) * F.avoidance_lookahead_s;
     const double none_m = std::max(sc.svv.buffer_m, full_m + 1.0);
@@ -716,6 +772,11 @@ void integrate(const Model& m, State& s) {
     r.touchdown_time_s[i] = t + f * dt;
     r.landing_error_m[i] = (td.head<2>() - m.aim_m[i]).norm();
     r.parafoil_status[i] = h_td - m.h0_m > terrain.strike_height_m ? RunStatus::terrain_strike : RunStatus::landed;
+    if (r.parafoil_status[i] == RunStatus::terrain_strike) {
+      r.strike_phase[i] = static_cast<std::int8_t>(s.leader_up || i == 0 ? s.leader_phase : Phase::solo);
+      const double seen = s.last_seen_level_m[i];
+      r.strike_seen[i] = !std::isnan(seen) && m.obstacles.inside(td.head<2>(), seen) ? 1 : 0;
+    }
     if (i == 0 && n > 1) {
       double sq = 0.0;
       int cnt = 0;

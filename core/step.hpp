@@ -23,6 +23,7 @@
 #include "core/energy.hpp"
 #include "core/formation.hpp"
 #include "core/lanes.hpp"
+#include "core/obstacle_field.hpp"
 #include "core/simulate.hpp"
 #include "core/svv.hpp"
 #include "core/terrain.hpp"
@@ -49,12 +50,15 @@ struct Model {
   static constexpr double kPairSkin_m = 20.0;
   int all_pairs_up_to = kAllPairsUpTo;  ///< or every formation, for PairSearch::all
   Graph graph;
-  ObstacleFinder obstacles;
+  ObstacleField obstacles;
   TerrainBound terrain_bound;
   MeanWindField mean_wind;
   double h0_m = 0.0;               ///< terrain base
   int n_peaks = 0;
-  double obstacle_reach_m = 0.0;   ///< obstacles are looked for this far beyond their contour
+  double obstacle_reach_m = 0.0;   ///< obstacles are looked for this far beyond their contour (plus the look-ahead)
+  /// The summed search is held off while a parafoil stays within this
+  /// horizontal travel [m] and obstacle-level drop [m] of a bound that saw nothing.
+  static constexpr double kObstacleSkin_m = 150.0, kObstacleLevelSkin_m = 60.0;
   double tan_plan = 0.0;           ///< tan of the planning glide (negative)
   double cos_plan = 1.0;
   std::vector<Vec2> aim_m;         ///< each parafoil's aim point: target + landing offset
@@ -104,8 +108,17 @@ struct State {
   std::vector<SvvField> field;       ///< kept for the observer only
   std::vector<Vec2> field_total_mps; ///< the SVV resultant V_i
   std::vector<double> avoid_w;       ///< avoidance priority a_i ∈ [0, 1]
-  std::vector<Obstacle> obs_buf;     ///< n × max(n_peaks, 1)
+  std::vector<Obstacle> obs_buf;     ///< n × obstacles.capacity()
   std::vector<unsigned char> peak_active;
+  /// The summed search's hold-off per parafoil: how far from where the bound
+  /// looked [m] it holds, that point, the lowest obstacle level it covered
+  /// [m above h0], and the wind it allowed for [m/s].
+  std::vector<double> obstacle_skip_m, obstacle_skip_level_m, obstacle_skip_wind_mps;
+  std::vector<Vec2> obstacle_skip_at_m;
+  std::vector<ObstacleTrack> obstacle_track;  ///< what each parafoil's summed search follows
+  /// The obstacle level [m above h0] when each parafoil last had an obstacle
+  /// within reach (NaN: never), for the record of a strike.
+  std::vector<double> last_seen_level_m;
   bool leader_up = false;
   double h_lead_m = 0.0;             ///< leader's height above its aim
   Vec2 v_d_mps = Vec2::Zero(), v_d_dot_mps2 = Vec2::Zero();

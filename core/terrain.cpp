@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "core/fastmath.hpp"
+#include "core/obstacle_field.hpp"
 #include "core/vehicle.hpp"
 
 namespace pfmc {
@@ -189,6 +190,10 @@ double TerrainBound::margin_m(double x_m, double y_m, double rise_m) const {
 
 double widest_obstacle_radius_m(const TerrainParams& terrain, const Peak& peak) {
   if (terrain.obstacle_model == ObstacleModel::cylinder) return peak.cylinder_radius_m;
+  if (terrain.obstacle_model == ObstacleModel::summed) {
+    const double foot = obstacle_foot_m(terrain);
+    return peak.height_m > foot ? std::sqrt(peak.xs_m * peak.ys_m) * std::sqrt(std::log(peak.height_m / foot)) : 0.0;
+  }
   return std::sqrt(peak.xs_m * peak.ys_m) * std::sqrt(std::log(1.0 / terrain.foot_fraction));
 }
 

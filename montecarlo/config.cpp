@@ -173,7 +173,7 @@ Scenario parse_scenario(const json& j, const std::string& file) {
     const json& t = j["terrain"];
     if (rd.object(t, "/terrain", {"base_m", "obstacle_model", "clearance_margin_m", "foot_fraction", "strike_height_m", "peaks"})) {
       sc.terrain.base_m = rd.number(t, "base_m", "/terrain", 0.0);
-      sc.terrain.obstacle_model = rd.named(t, "obstacle_model", "/terrain", ObstacleModel::contour, kObstacleModels);
+      sc.terrain.obstacle_model = rd.named(t, "obstacle_model", "/terrain", ObstacleModel::summed, kObstacleModels);
       sc.terrain.clearance_margin_m = rd.number(t, "clearance_margin_m", "/terrain", sc.terrain.clearance_margin_m, kNonNegative);
       sc.terrain.foot_fraction = rd.number(t, "foot_fraction", "/terrain", sc.terrain.foot_fraction, {0.0, 1.0, true, true});
       sc.terrain.strike_height_m = rd.number(t, "strike_height_m", "/terrain", sc.terrain.strike_height_m, kNonNegative);
@@ -240,7 +240,8 @@ Scenario parse_scenario(const json& j, const std::string& file) {
   // SVV.
   if (j.contains("svv")) {
     const json& s = j["svv"];
-    if (rd.object(s, "/svv", {"mode", "omega_mps", "alpha", "beta", "buffer_m", "epsilon", "min_distance_m"})) {
+    if (rd.object(s, "/svv", {"mode", "omega_mps", "alpha", "beta", "buffer_m", "epsilon", "min_distance_m",
+                                  "lookahead_s"})) {
       sc.svv.mode = rd.named(s, "mode", "/svv", GuidanceMode::svv, kGuidanceModes);
       sc.svv.omega_mps = rd.number(s, "omega_mps", "/svv", sc.svv.omega_mps, kPositive);
       sc.svv.alpha = rd.number(s, "alpha", "/svv", sc.svv.alpha, {0.0, 1.0, true, false});
@@ -248,6 +249,7 @@ Scenario parse_scenario(const json& j, const std::string& file) {
       sc.svv.buffer_m = rd.number(s, "buffer_m", "/svv", sc.svv.buffer_m, kPositive);
       sc.svv.epsilon = rd.number(s, "epsilon", "/svv", sc.svv.epsilon, kNonNegative);
       sc.svv.min_distance_m = rd.number(s, "min_distance_m", "/svv", sc.svv.min_distance_m, kPositive);
+      sc.svv.lookahead_s = rd.number(s, "lookahead_s", "/svv", sc.svv.lookahead_s, {0.0, 120.0});
       if (sc.svv.alpha >= sc.svv.beta)
         rd.fail("/svv/alpha", "alpha < beta (the field weakens across the buffer)", fmt(sc.svv.alpha));
     }

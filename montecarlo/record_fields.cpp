@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 
+#include "core/energy.hpp"
 #include "core/scenario.hpp"
 #include "montecarlo/record.hpp"
 
@@ -68,7 +69,7 @@ using B = Better;
 // new metric goes after the existing ones of its kind to leave their
 // intervals unchanged). Records write their keys in name order whatever
 // this order is (nlohmann::json objects are sorted).
-const std::array<RecordField, 24> kFields = {{
+const std::array<RecordField, 29> kFields = {{
     {"status", "", "run status: landed, terrain_strike, timeout or numerical_failure (the first that applies of "
                    "numerical_failure > terrain_strike > timeout > landed)",
      F::result, S::category, B::none, [](const RunResult& r) { return json(status_name(r.status)); }},
@@ -130,6 +131,29 @@ const std::array<RecordField, 24> kFields = {{
      [](const RunResult& r) { return json(r.steps); }},
     {"avoidance_steps_per_peak", "steps", "per peak of the run's terrain, the parafoil-steps with a non-zero V_P",
      F::result, S::none, B::none, [](const RunResult& r) { return json(r.avoidance_steps_per_peak); }},
+    {"avoidance_steps", "steps", "parafoil-steps with a non-zero avoidance velocity V_P", F::result, S::per_run,
+     B::none, [](const RunResult& r) { return json(r.avoidance_steps); }},
+    {"max_avoidance_mps", "m/s", "largest |V_P| over parafoils and steps (0 if avoidance never acted)", F::result,
+     S::per_run, B::none, [](const RunResult& r) { return record_number(r.max_avoidance_mps); }},
+    {"min_contour_distance_m", "m",
+     "closest signed horizontal distance of a parafoil to the clearance contour it avoided (negative inside); null if "
+     "no obstacle was ever within reach",
+     F::result, S::per_run, B::higher, [](const RunResult& r) { return record_number(r.min_contour_distance_m); }},
+    {"strike_phase", "", "per parafoil: the guidance phase when it struck terrain, null if it did not", F::result,
+     S::none, B::none,
+     [](const RunResult& r) {
+       json a = json::array();
+       for (std::int8_t p : r.strike_phase) a.push_back(p < 0 ? json(nullptr) : json(phase_name(static_cast<Phase>(p))));
+       return a;
+     }},
+    {"strike_seen", "", "per parafoil that struck terrain: whether the struck point lay inside the obstacle set at the "
+                        "level it last saw an obstacle (false: struck ground the avoidance never saw); null otherwise",
+     F::result, S::none, B::none,
+     [](const RunResult& r) {
+       json a = json::array();
+       for (std::int8_t v : r.strike_seen) a.push_back(v < 0 ? json(nullptr) : json(v == 1));
+       return a;
+     }},
     {"run", "", "run index, from 0 (0 for pfmc simulate)", F::run, S::none},
     {"case", "", "case name (\"nominal\" for pfmc simulate)", F::run, S::none},
     {"gusts", "", "the case's gust model and intensity, {model, mean_speed_mps} or {model, w20_mps, sigma_high_mps}",

@@ -34,6 +34,7 @@ endfunction()
 
 pfmc_test(test_terrain LABELS unit)
 pfmc_test(test_svv LABELS unit)
+pfmc_test(test_obstacles LABELS unit)
 pfmc_test(test_formation LABELS unit)
 pfmc_test(test_vehicle LABELS unit)
 pfmc_test(test_wind LABELS unit)

@@ -41,6 +41,9 @@ json small_campaign(std::uint64_t seed, int runs) {
   c["scenario"] = json::parse(slurp(fs::path(PFMC_SOURCE_DIR) / "configs/paper.json"));
   c["seed"] = seed;
   c["runs"] = runs;
+  // These tests are about files and bits, not about how often a handful of
+  // runs over a random extra peak fails: the failure-rate gate stays open.
+  c["max_failure_rate"] = 1.0;
   c["dispersions"]["terrain"]["random_peaks"] = {{"count", {{"dist", "choice"}, {"values", {0, 1}}}},
                                                  {"height_m", {{"dist", "uniform"}, {"min", 200}, {"max", 500}}},
                                                  {"scale_m", 150},

@@ -104,3 +104,29 @@ TEST(PaperReport, RunsOnTheInstructionSetAskedFor) {
   }
   EXPECT_EQ(ran, asked);
 }
+
+TEST(PerPeakRule, ReproducesTheRecordsOfTheModelBeforeSummedObstacles) {
+  // The per-peak obstacle rule with no look-ahead is the model every record
+  // before summed-terrain obstacles came from: its golden records (taken
+  // then) must still come out bit for bit, field by field (records have
+  // gained fields since, which this leaves out).
+  const pfmc::Campaign c =
+      pfmc::load_campaign(std::string(PFMC_SOURCE_DIR) + "/tests/data/paper_per_peak_campaign.json");
+  std::ifstream f(std::string(PFMC_SOURCE_DIR) + "/tests/data/paper_golden_per_peak.jsonl");
+  std::string line;
+  int checked = 0, strikes = 0;
+  while (std::getline(f, line)) {
+    const json rec = json::parse(line);
+    const std::string cs = rec.at("case");
+    std::size_t k = 0;
+    while (k < c.cases.size() && c.cases[k].name != cs) ++k;
+    ASSERT_LT(k, c.cases.size()) << cs;
+    const json now = pfmc::simulate_record(c, rec.at("run").get<std::uint64_t>(), k);
+    for (const auto& [key, value] : rec.items())
+      EXPECT_EQ(now.at(key).dump(), value.dump()) << key << " of run " << rec.at("run") << " case " << cs;
+    ++checked;
+    strikes += rec.at("status") == "terrain_strike";
+  }
+  EXPECT_GE(checked, 120);
+  EXPECT_GE(strikes, 20);
+}
