@@ -242,3 +242,36 @@ TEST(SummedObstacle, NoStrikeGroundLiesOutsideTheObstaclesNearTheGround_Eq9) {
   EXPECT_GT(strike_ground, 1000);
   EXPECT_GT(ring, 100) << "the per-peak rule's ring of strike ground outside every obstacle";
 }
+
+TEST(SummedObstacle, FollowingStepToStepAgreesWithAFreshSearch_Eq12) {
+  // The step loop follows each region's nearest point (one Newton step a
+  // step, a fresh search every ObstacleTrack::kRefreshSteps); along flights
+  // past a two-peak wall and between separate peaks, descending 0.4 m and
+  // moving 1.5 m a step, it must report what a fresh search reports.
+  TerrainParams t;
+  t.peaks = {peak(-170.0, 0.0, 1900.0, 180.0), peak(170.0, 0.0, 1900.0, 180.0), peak(900.0, 300.0, 1200.0, 150.0, 220.0)};
+  const ObstacleField field(t);
+  std::vector<pfmc::Obstacle> a(field.capacity()), b(field.capacity());
+  int compared = 0, followed = 0;
+  for (const double y0 : {-420.0, -330.0, 380.0}) {
+    pfmc::ObstacleTrack track;
+    for (int k = 0; k < 1200; ++k) {
+      const Vec2 p(-900.0 + 1.5 * k, y0 + 0.1 * k);
+      const double z = 1500.0 - 0.4 * k;
+      const double reach = 250.0;
+      if (track.age > 0) ++followed;
+      const int na = field.find(p, z, reach, a.data(), &track);
+      const int nb = field.find(p, z, reach, b.data());
+      ASSERT_EQ(na, nb) << "y0 " << y0 << " step " << k;
+      for (int j = 0; j < na; ++j) {
+        // Terms come in the order the regions were first seen: match by peak.
+        double best = 1e300;
+        for (int i = 0; i < nb; ++i) best = std::min(best, std::fabs(gap(a[j]) - gap(b[i])));
+        EXPECT_LT(best, 0.5) << "y0 " << y0 << " step " << k;
+        ++compared;
+      }
+    }
+  }
+  EXPECT_GT(compared, 1000);
+  EXPECT_GT(followed, 1200);  // the rest: nothing within the reach (no bound passed), or inside
+}

@@ -114,6 +114,80 @@ TEST(LocalMinimum, ApfStallsOnTheAxisAndStrikesTheMountain_Eq15) {
   EXPECT_GT(pfmc::terrain_height_m(sc.terrain, td.x(), td.y()), sc.terrain.strike_height_m);
 }
 
+namespace {
+/// A 1900 m peak straight ahead on the line to the target and a steady
+/// mean wind along that line (toward +x: carrying the parafoil onto the
+/// peak; toward −x: away from it).
+json peak_in_the_wind(double wind_toward_x_mps, double lookahead_s) {
+  json j = json::parse(R"({
+    "name": "peak-in-the-wind", "dt_s": 0.1, "time_limit_s": 900, "target_m": [0, 0, 0],
+    "parafoils": [{"release_m": [-3000, 30, 1500], "heading_deg": 0}],
+    "terrain": {"peaks": [{"x_m": -1500, "y_m": 0, "height_m": 1900, "xs_m": 200, "ys_m": 200}]},
+    "energy": {"mode": "homing"}
+  })");
+  j["wind"] = {{"mean", {{"speed_mps", std::fabs(wind_toward_x_mps)}, {"toward_deg", wind_toward_x_mps < 0 ? 180.0 : 0.0}}}};
+  j["svv"] = {{"lookahead_s", lookahead_s}};
+  return j;
+}
+
+/// The first step with a non-zero V_P, or −1.
+int first_avoidance_step(const Recorder& r) {
+  for (std::size_t k = 0; k < r.vp.size(); ++k)
+    if (r.vp[k].squaredNorm() > 0.0) return static_cast<int>(k);
+  return -1;
+}
+}  // namespace
+
+TEST(WindLookAhead, ATailwindOntoAPeakIsOutflownWithTheLookAheadAndNotWithout_Eq12) {
+  // 6–11 m/s carrying the parafoil onto the peak, airspeed up to 14 m/s: it can
+  // fly out, but with the paper's fields (distance alone) the reaction comes
+  // too late and it strikes; taking the obstacle 10 s of drift nearer it turns
+  // away in time, and clears the ground by a wide margin.
+  for (double w : {6.0, 8.0, 11.0}) {
+    const pfmc::Scenario with = parse(peak_in_the_wind(w, 10.0));
+    const pfmc::Scenario without = parse(peak_in_the_wind(w, 0.0));
+    const pfmc::RunResult a = pfmc::simulate(with, pfmc::nominal_inputs(with, 1));
+    const pfmc::RunResult b = pfmc::simulate(without, pfmc::nominal_inputs(without, 1));
+    EXPECT_EQ(a.status, pfmc::RunStatus::landed) << w << " m/s";
+    EXPECT_GT(a.min_terrain_clearance_m, 200.0) << w << " m/s";
+    EXPECT_GT(a.min_contour_distance_m, 20.0) << w << " m/s: never reached the contour";
+    // It went on to the target (how well a homing parafoil lands in 11 m/s
+    // of wind is the landing's business, not the avoidance's).
+    EXPECT_LT(a.landing_error_m[0], 150.0) << w << " m/s";
+    EXPECT_EQ(b.status, pfmc::RunStatus::terrain_strike) << w << " m/s without the look-ahead";
+    EXPECT_LT(b.min_contour_distance_m, 0.0) << w << " m/s without the look-ahead";
+  }
+}
+
+TEST(WindLookAhead, ATailwindBringsTheReactionForwardAndAHeadwindDoesNot_Eq12) {
+  // The look-ahead moves the obstacle nearer only by the wind's drift toward
+  // it: in calm air or with the wind blowing away from the peak the approach
+  // is the same step for step until the first reaction; with the wind onto
+  // it the reaction comes earlier, farther from the peak.
+  auto run = [](double w, double la) {
+    const pfmc::Scenario sc = parse(peak_in_the_wind(w, la));
+    Recorder r;
+    pfmc::simulate(sc, pfmc::nominal_inputs(sc, 1), &r);
+    return r;
+  };
+  for (double w : {0.0, -5.0}) {
+    const Recorder a = run(w, 10.0), b = run(w, 0.0);
+    const int ka = first_avoidance_step(a), kb = first_avoidance_step(b);
+    ASSERT_GT(kb, 0);
+    EXPECT_EQ(ka, kb) << w << " m/s";
+    for (int k = 0; k <= kb; ++k) ASSERT_EQ(a.p[k], b.p[k]) << w << " m/s, step " << k;
+  }
+  const Recorder a = run(8.0, 10.0), b = run(8.0, 0.0);
+  const int ka = first_avoidance_step(a), kb = first_avoidance_step(b);
+  ASSERT_GT(ka, 0);
+  ASSERT_GT(kb, 0);
+  EXPECT_LT(ka, kb);
+  // Both fly the same straight line until then: the reaction starts at least
+  // 0.9 × 10 s × 8 m/s farther out.
+  const double xa = a.p[ka].x(), xb = b.p[kb].x();
+  EXPECT_LT(xa, xb - 0.9 * 10.0 * 8.0);
+}
+
 TEST(RunStatus, ARunNotLandedByTheTimeLimitIsATimeout) {
   json j = glide_scenario(20000.0, 1500.0);
   j["time_limit_s"] = 30.0;
