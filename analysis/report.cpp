@@ -42,9 +42,23 @@ struct CaseAcc {
     std::uint64_t run;
   };
   std::vector<Worst> by_separation, by_landing;
+  // What the avoidance did: runs in which it acted, and each struck parafoil's
+  // phase and whether it struck ground inside an obstacle it had seen.
+  std::int64_t engaged = 0, struck = 0, struck_unseen = 0;
+  std::map<std::string, std::int64_t> strike_phases;
 
   void add(const json& r) {
     ++records;
+    if (r.value("avoidance_steps", std::int64_t{0}) > 0) ++engaged;
+    const auto ph = r.find("strike_phase"), seen = r.find("strike_seen");
+    if (ph != r.end() && ph->is_array())
+      for (std::size_t i = 0; i < ph->size(); ++i) {
+        if (!(*ph)[i].is_string()) continue;
+        ++struck;
+        ++strike_phases[(*ph)[i].get<std::string>()];
+        if (seen != r.end() && seen->is_array() && i < seen->size() && (*seen)[i].is_boolean() && !(*seen)[i].get<bool>())
+          ++struck_unseen;
+      }
     ++status[r.value("status", "unknown")];
     for (const RecordEvent& e : record_events()) events[std::string(e.name)] += e.occurred(r);
     for (const RecordField* f : summarised_metrics()) metric[std::string(f->name)].push_back(metric_value(*f, r));
@@ -108,6 +122,10 @@ json case_json(const CaseAcc& a, const std::string& dir, const std::string& name
     p[std::string(e.name)] = proportion_json(it == a.events.end() ? 0 : it->second, a.records);
   }
   c["probabilities"] = p;
+  c["avoidance"] = {{"runs_engaged", proportion_json(a.engaged, a.records)},
+                    {"struck_parafoils", a.struck},
+                    {"struck_outside_seen_obstacles", a.struck_unseen},
+                    {"strike_phases", a.strike_phases}};
   // CEP: percentiles of the pooled radial errors, with distribution-free
   // order-statistic intervals. Parafoils of one run are not independent, so
   // the intervals are somewhat narrow; docs/report-schema.md says so.
@@ -152,6 +170,27 @@ std::string markdown(const json& rep, const fs::path& dir) {
   }
   md << "\nIntervals: Wilson score, 95 %; report.json also gives Clopper–Pearson. Success: every parafoil landed "
         "(no terrain strike, timeout or numerical failure) and no pair came closer than the collision distance.\n\n";
+
+  // What the obstacle avoidance did, beside the strike probability.
+  md << "| case | P(terrain strike) | runs with avoidance | max \\|V_P\\| p50 / p95 (m/s) | closest to a contour "
+        "p05 / p50 (m) | struck parafoils by phase | struck outside seen obstacles |\n|---|---|---|---|---|---|---|\n";
+  for (const auto& name : rep["case_order"]) {
+    const json& c = rep["cases"][name.get<std::string>()];
+    if (!c.contains("avoidance")) continue;
+    const json& av = c["avoidance"];
+    std::string phases;
+    for (const auto& [ph, k] : av["strike_phases"].items())
+      phases += (phases.empty() ? "" : ", ") + ph + " " + std::to_string(k.get<std::int64_t>());
+    const json& m = c["metrics"];
+    md << "| " << name.get<std::string>() << " | " << fmt(c["probabilities"]["terrain_strike"]["estimate"], "%.4f") << " | "
+       << av["runs_engaged"]["count"] << " of " << c["runs"] << " | " << fmt(m["max_avoidance_mps"]["p50"]) << " / "
+       << fmt(m["max_avoidance_mps"]["p95"]) << " | " << fmt(m["min_contour_distance_m"]["p05"], "%.1f") << " / "
+       << fmt(m["min_contour_distance_m"]["p50"], "%.1f") << " | " << (phases.empty() ? "none" : phases) << " | "
+       << av["struck_outside_seen_obstacles"] << " |\n";
+  }
+  md << "\nClosest to a contour: the smallest signed distance of any parafoil of the run to the clearance contour "
+        "of an obstacle in reach (negative: inside it). Struck outside seen obstacles: parafoils that struck ground "
+        "lying outside the obstacle set at the level they last saw an obstacle (ground the avoidance never saw).\n\n";
 
   // What was run, for a reader without pfmc.
   const fs::path cj = dir / "campaign.json";
