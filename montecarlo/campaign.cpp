@@ -126,6 +126,8 @@ Campaign parse_campaign(const json& j, const std::string& file, const std::strin
         break;
       }
   }
+  // A terrain family is tried against the base geometry here: validate draws trial terrains.
+  if (problems.empty()) check_terrain_family(c.dispersions, c.base, file, problems);
   if (!problems.empty()) throw ConfigError(problems);
 
   json cs = json::array();

@@ -46,6 +46,46 @@ struct RandomPeaks {
   double corridor_half_width_m = 300.0;
 };
 
+/// Where a terrain family puts its peaks, relative to the line from the
+/// centroid of the release points (A) to the target (B) (docs/campaign.md §2).
+enum class FamilyKind { on_path, beside, across, wall_gap, ridge };
+inline constexpr Named<FamilyKind> kFamilyKinds[] = {{"on_path", FamilyKind::on_path},
+                                                     {"beside", FamilyKind::beside},
+                                                     {"across", FamilyKind::across},
+                                                     {"wall_gap", FamilyKind::wall_gap},
+                                                     {"ridge", FamilyKind::ridge}};
+
+/// Peaks in the way: one family instance per terrain sample, drawn after every
+/// other terrain draw of the sample. Every field is shared by the kinds.
+struct TerrainFamily {
+  bool enabled = false;
+  std::vector<FamilyKind> kinds;  ///< `kind` (one) or `kinds` (a choice)
+  std::vector<double> weights;    ///< with `kinds`; empty: equal
+  Distribution count = Distribution::constant(1.0);  ///< peaks (per wall for wall_gap), rounded, [1, 10]
+  Distribution along = [] {                           ///< fraction of |AB| from A
+    Distribution d;
+    d.kind = Distribution::Kind::uniform;
+    d.min = 0.35;
+    d.max = 0.75;
+    return d;
+  }();
+  Distribution lateral_m = Distribution::constant(0.0);   ///< sideways offset, sign drawn 50/50
+  Distribution spacing_m = Distribution::constant(250.0);  ///< between neighbouring peaks of a row or chain
+  Distribution gap_m = Distribution::constant(200.0);      ///< wall_gap: innermost centres' distance − their two scales
+  Distribution angle_deg = Distribution::constant(90.0);   ///< ridge: 0 along the path, 90 across (to the left)
+  Distribution height_m = Distribution::constant(1500.0);  ///< per peak
+  Distribution scale_m = Distribution::constant(200.0);    ///< per peak: xs = ys = cylinder radius
+};
+
+/// One family instance: the kind drawn and its peaks. `a`, `b`: the line's ends
+/// (release centroid, target), |b − a| > 0. `forced_kind` ≥ 0 replaces the
+/// drawn kind (index into f.kinds), for the load-time trial; the draws are the same.
+struct FamilyDraw {
+  FamilyKind kind = FamilyKind::on_path;
+  std::vector<Peak> peaks;
+};
+FamilyDraw draw_family(const TerrainFamily& f, const Vec2& a, const Vec2& b, Engine& e, int forced_kind = -1);
+
 struct Dispersions {
   // Mean wind (absolute values replacing the scenario's).
   bool wind_speed_set = false, wind_toward_set = false;
@@ -55,6 +95,7 @@ struct Dispersions {
   Distribution peak_scale_scale = Distribution::constant(1.0);
   Distribution peak_position_m = Distribution::constant(0.0);  ///< added to x and to y
   RandomPeaks random_peaks;
+  TerrainFamily family;                ///< /dispersions/terrain/family: drawn after the random peaks
   bool terrain_dispersed = false;      ///< /dispersions/terrain given: only then are samples checked and redrawn
   double aim_clearance_m = 250.0;      ///< no peak centre this close to an aim point...
   double max_height_at_aim_m = 5.0;    ///< ...and terrain at an aim at most this high
@@ -73,12 +114,24 @@ struct Dispersions {
 Dispersions parse_dispersions(const nlohmann::json& j, const std::string& file, const std::string& pointer,
                               std::vector<ConfigProblem>& problems);
 
+/// The load-time test of /dispersions/terrain/family against the base
+/// scenario's geometry: impossible geometry, then kFamilyTrials terrain samples
+/// per kind from a fixed stream, each checked by the terrain rejection rules;
+/// fewer than kFamilyMinAccepted acceptable ones is a problem (docs/campaign.md §2).
+inline constexpr int kFamilyTrials = 200;
+inline constexpr int kFamilyMinAccepted = 4;  ///< 2 % of kFamilyTrials
+void check_terrain_family(const Dispersions& d, const Scenario& nominal, const std::string& file,
+                          std::vector<ConfigProblem>& problems);
+
 /// The draws of one run, independent of the case.
 struct RunDraws {
   bool wind_speed_set = false, wind_toward_set = false;
   double wind_speed_mps = 0.0, wind_toward_deg = 0.0;
   std::vector<double> peak_height_scale, peak_scale_scale, peak_dx_m, peak_dy_m;  ///< per nominal peak
   std::vector<Peak> extra_peaks;
+  bool family = false;                       ///< a terrain family is configured
+  FamilyKind family_kind = FamilyKind::on_path;
+  std::vector<Peak> family_peaks;            ///< after the extra peaks in the run's terrain
   int terrain_redraws = 0;                   ///< rejected terrain samples (redrawn from the same stream)
   std::vector<Vec3> release_offset_m;        ///< per parafoil
   std::vector<double> release_heading_offset_deg, release_airspeed_offset_mps;
