@@ -66,6 +66,8 @@ pfmc_test(test_record_fields LABELS campaign)
 pfmc_test(test_sweep_report LABELS unit)
 pfmc_test(test_outputs LABELS cli)
 add_dependencies(test_outputs pfmc)
+pfmc_test(test_configs LABELS cli)
+add_dependencies(test_configs pfmc)
 
 # Each kernel object defines nothing global but its kernel table: no inline
 # function, template or static constructor compiled for a wider instruction
