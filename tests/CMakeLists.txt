@@ -58,6 +58,8 @@ foreach(isa generic avx2)
     PROPERTIES LABELS campaign ENVIRONMENT PFMC_SIMD=${isa} TIMEOUT 600 DISCOVERY_TIMEOUT 60)
 endforeach()
 add_dependencies(test_campaign pfmc)
+pfmc_test(test_families LABELS campaign)
+add_dependencies(test_families pfmc)
 pfmc_test(test_stats LABELS unit)
 pfmc_test(test_compare LABELS statistics)
 add_dependencies(test_compare pfmc)
@@ -65,6 +67,8 @@ pfmc_test(test_record_fields LABELS campaign)
 pfmc_test(test_sweep_report LABELS unit)
 pfmc_test(test_outputs LABELS cli)
 add_dependencies(test_outputs pfmc)
+pfmc_test(test_configs LABELS cli)
+add_dependencies(test_configs pfmc)
 
 # Each kernel object defines nothing global but its kernel table: no inline
 # function, template or static constructor compiled for a wider instruction
