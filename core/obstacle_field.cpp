@@ -238,16 +238,41 @@ bool ObstacleField::inside(const Vec2& p_m, double level_m) const {
 
 namespace {
 
+/// How far inward from boundary point q (along −n) the ground keeps rising:
+/// the distance to the region's crest line [m], up to max_m. A circle's
+/// crest is its centre, r away; a ridge's is its spine.
+double crest_depth_m(const LocalTerrain& L, const Vec2& q, const Vec2& inward, double step_m, double max_m) {
+  for (double t = step_m; t <= max_m; t += step_m) {
+    Vec2 g;
+    L.height(q + t * inward, g);
+    if (!(g.dot(inward) > 0.0)) {  // past the crest: bisect the sign change of the slope
+      double lo = t - step_m, hi = t;
+      for (int it = 0; it < 30 && hi - lo > 1e-3; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        L.height(q + mid * inward, g);
+        (g.dot(inward) > 0.0 ? lo : hi) = mid;
+      }
+      return 0.5 * (lo + hi);
+    }
+  }
+  return max_m;
+}
+
 /// One obstacle term from a region's nearest boundary point q (derivatives
-/// d there), seen from p.
-Obstacle term_at(const LocalTerrain::Derivs& d, const Vec2& p, const Vec2& q, bool inside) {
+/// d there), seen from p. Eq. 15 needs a radius inside: the boundary's
+/// radius of curvature, but no more than the depth to the region's crest,
+/// so that the field grows inside a long wall as it does inside a circle
+/// (with the curvature alone a straight wall's field would stay at ω_p,
+/// below the traction, all the way in).
+Obstacle term_at(const LocalTerrain& L, const LocalTerrain::Derivs& d, const Vec2& p, const Vec2& q, bool inside,
+                 double sigma_min_m, double sink_room_m) {
   const Vec2 away = d.g.squaredNorm() > 0.0 ? Vec2(-d.g.normalized()) : Vec2((p - q).normalized());
   const double dist = (q - p).norm();
   const double d_signed = inside ? -dist : dist;
-  // Eq. 15 needs a radius inside: the boundary's own, capped for flat or concave fronts.
   double radius = d.kappa > 1e-4 ? 1.0 / d.kappa : 1e4;
+  if (inside) radius = std::min(radius, crest_depth_m(L, q, -away, sigma_min_m / 8.0, 4.0 * sigma_min_m));
   radius = std::max(radius, -d_signed);
-  return {d.dominant, radius, radius + d_signed, away};
+  return {d.dominant, radius, radius + d_signed, away, d.g.norm(), sink_room_m};
 }
 
 }  // namespace
@@ -302,7 +327,7 @@ int ObstacleField::find_summed(const Vec2& p, double level, double reach, Obstac
       if (dist > reach + ObstacleTrack::kSkin_m) continue;
       track->q_m[n_keep] = q1;
       track->d[n_keep++] = d1;
-      if (dist <= reach) out[n_out++] = term_at(d1, p, q1, false);
+      if (dist <= reach) out[n_out++] = term_at(L, d1, p, q1, false, sigma_min, level - foot_m_);
     }
     if (ok) {
       track->n_regions = n_keep;
@@ -397,7 +422,7 @@ int ObstacleField::find_summed(const Vec2& p, double level, double reach, Obstac
     }
     // Deep inside, no way out found: as deep as looked, pushed downhill.
     const Vec2 away = g0.squaredNorm() > 0.0 ? Vec2(-g0.normalized()) : Vec2(1.0, 0.0);
-    out[0] = {L.idx[0], depth_max_m, 0.0, away};
+    out[0] = {L.idx[0], depth_max_m, 0.0, away, g0.norm(), level - foot_m_};
     out[0].peak = L.dominant(p);
     return 1;
   }
@@ -448,7 +473,7 @@ int ObstacleField::find_summed(const Vec2& p, double level, double reach, Obstac
       track->q_m[n_regions] = c.q;
       track->d[n_regions++] = d;
     }
-    if (inside0 || c.dist_m <= reach) out[n_out++] = term_at(d, p, c.q, inside0);
+    if (inside0 || c.dist_m <= reach) out[n_out++] = term_at(L, d, p, c.q, inside0, sigma_min, level - foot_m_);
   }
   if (track && !inside0) {
     track->age = 1;

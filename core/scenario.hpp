@@ -105,6 +105,7 @@ struct MeanWind {
 };
 
 enum class GuidanceMode { svv, apf };
+enum class EscapeSide { paper, kept };
 enum class EnergyMode { homing, loiter_final };
 
 /// SVV fields (Eq. 10–17).
@@ -121,6 +122,18 @@ struct SvvParams {
   /// parafoil toward a mountain brings the reaction forward and wind away
   /// from it changes nothing (0: the paper's fields).
   double lookahead_s = 10.0;
+  /// En route, and this much sinking time nearer: by how far the boundary
+  /// moves out while the level sinks with the parafoil (to the foot at most),
+  /// sink rate / slope there × this [s], at most the buffer (0: the level of now).
+  double sink_lookahead_s = 10.0;
+  /// Eq. 17's escape side: from the sign of c = r_t × r_p every step, as the
+  /// paper does (`paper`), or, en route (homing or approach), taken when an
+  /// obstacle starts to act and kept while it acts and the traction has not
+  /// turned by more than 45° (`kept`). Round a circle the two agree; along a wall c
+  /// turns toward the target as the parafoil slides, the paper's rule
+  /// reverses it, and it shuttles to and fro in front of the wall until it
+  /// strikes (configs/ridge.json).
+  EscapeSide escape_side = EscapeSide::kept;
 };
 
 /// One directed edge of the communication graph: `to` receives from `from`.
@@ -185,6 +198,7 @@ inline constexpr Named<GustField> kGustFields[] = {{"shared", GustField::shared}
 inline constexpr Named<WindEstimate> kWindEstimates[] = {
     {"truth", WindEstimate::truth}, {"mean", WindEstimate::mean}, {"lowpass", WindEstimate::lowpass}};
 inline constexpr Named<GuidanceMode> kGuidanceModes[] = {{"svv", GuidanceMode::svv}, {"apf", GuidanceMode::apf}};
+inline constexpr Named<EscapeSide> kEscapeSides[] = {{"paper", EscapeSide::paper}, {"kept", EscapeSide::kept}};
 inline constexpr Named<EnergyMode> kEnergyModes[] = {{"homing", EnergyMode::homing},
                                                      {"loiter_final", EnergyMode::loiter_final}};
 

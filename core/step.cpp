@@ -280,6 +280,7 @@ State initial_state(const Model& m) {
   s.last_seen_level_m.assign(n, kUnset);
   s.field.resize(n);
   s.peak_active.resize(std::max(m.n_peaks, 1));
+  s.escape.assign(n, EscapeMemory{});
   s.in_collision.assign(static_cast<std::size_t>(n) * n, 0);
   s.in_near.assign(static_cast<std::size_t>(n) * n, 0);
   s.touched_down.reserve(n);
@@ -387,7 +388,7 @@ void guide(const Model& m, State& s) {
   // Each parafoil's field for its traction vector, and its avoidance priority
   // a_i: full when a contour is avoidance_lookahead_s away at airspeed, none at
   // the buffer's outer edge, linear between.
-  auto guide_one = [&](int i, const Vec2& v_t) {
+  auto guide_one = [&](int i, const Vec2& v_t, bool en_route) {
     const double wind = s.wind_est_mps[i].norm();
     // Obstacles are looked for as far as the buffer plus the look-ahead's
     // drift in the wind believed in.
@@ -399,6 +400,7 @@ void guide(const Model& m, State& s) {
     else
       n_obs = m.obstacles.find(s.x_m[i], s.pos_m[i].z(), reach, ob, &s.obstacle_track[i]);
     if (n_obs == 0) {  // the usual case: traction alone
+      s.escape[i].n = 0;  // nothing acts: every side is forgotten
       SvvField f;
       f.v_t = v_t;
       s.field_total_mps[i] = f.total();
@@ -416,9 +418,17 @@ void guide(const Model& m, State& s) {
       // it too made every approach react early and the formation crowd
       // (docs/model.md §4).
       ob[q].distance_m -= sc.svv.lookahead_s * std::max(0.0, -s.wind_est_mps[i].dot(ob[q].away));
+      // En route, also by how far the boundary moves out as the level sinks
+      // with the parafoil for sink_lookahead_s (no lower than the foot, below
+      // which nothing grows): that drop over the slope there, at most the buffer.
+      if (en_route && ob[q].slope > 0.0 && s.vz_mps[i] < 0.0) {
+        const double drop_m = std::min(sc.svv.sink_lookahead_s * -s.vz_mps[i], std::max(0.0, ob[q].sink_room_m));
+        ob[q].distance_m -= std::min(drop_m / ob[q].slope, sc.svv.buffer_m);
+      }
     }
     std::fill(s.peak_active.begin(), s.peak_active.end(), 0);
-    s.field[i] = svv_field(sc.svv, v_t, ob, n_obs, s.peak_active.data());
+    if (!en_route) s.escape[i].n = 0;
+    s.field[i] = svv_field(sc.svv, v_t, ob, n_obs, s.peak_active.data(), en_route ? &s.escape[i] : nullptr);
     s.field_total_mps[i] = s.field[i].total();
     for (int p = 0; p < m.n_peaks; ++p) s.r.avoidance_steps_per_peak[p] += s.peak_active[p];
     const double vp = s.field[i].v_p.norm();
@@ -440,7 +450,13 @@ void guide(const Model& m, State& s) {
   for (int i = 0; i < n; ++i) {
     if (!s.airborne[i]) continue;
     const Phase ph = s.leader_up ? s.leader_phase : Phase::homing;
-    guide_one(i, phase_traction_mps(sc.svv, sc.energy, m.plan, ph, s.x_m[i], F.landing_offsets_m[i], m.aim_m[i]));
+    // En route (homing or approach behind a flying leader) the traction
+    // points at one goal and terrain stands in the way; in the landing
+    // pattern the traction turns with the pattern, which the plan placed
+    // clear of terrain (docs/model.md §4, §8).
+    const bool en_route = s.leader_up && (ph == Phase::homing || ph == Phase::approach);
+    guide_one(i, phase_traction_mps(sc.svv, sc.energy, m.plan, ph, s.x_m[i], F.landing_offsets_m[i], m.aim_m[i]),
+              en_route);
   }
 
   // ---- the formation reference v_d from the leader's SVV resultant -------

@@ -110,6 +110,7 @@ struct State {
   std::vector<double> avoid_w;       ///< avoidance priority a_i ∈ [0, 1]
   std::vector<Obstacle> obs_buf;     ///< n × obstacles.capacity()
   std::vector<unsigned char> peak_active;
+  std::vector<EscapeMemory> escape;  ///< per parafoil: Eq. 17's escape sides kept
   /// The summed search's hold-off per parafoil: how far from where the bound
   /// looked [m] it holds, that point, the lowest obstacle level it covered
   /// [m above h0], and the wind it allowed for [m/s].

@@ -37,19 +37,59 @@ Vec2 guidance_mps(const SvvParams& svv, const Vec2& r_t, const Vec2& v_p) {
   return svv.epsilon * Vec2(-v_p.y(), v_p.x());
 }
 
+Vec2 guidance_on_side_mps(const SvvParams& svv, const Vec2& v_p, int side) {
+  return side > 0 ? Vec2(svv.epsilon * Vec2(v_p.y(), -v_p.x())) : Vec2(svv.epsilon * Vec2(-v_p.y(), v_p.x()));
+}
+
 SvvField svv_field(const SvvParams& svv, const Vec2& v_t, const Obstacle* obs, int n_obs,
-                   unsigned char* peak_active) {
+                   unsigned char* peak_active, EscapeMemory* memory) {
   SvvField f;
   f.v_t = v_t;
   if (n_obs == 0) return f;  // the usual case: no direction needed
   const double vt_norm = v_t.norm();
   const Vec2 r_t = vt_norm > 0.0 ? Vec2(v_t / vt_norm) : Vec2::Zero();
+  EscapeMemory kept = memory ? *memory : EscapeMemory{};
+  bool used[EscapeMemory::kSlots] = {};
   for (int k = 0; k < n_obs; ++k) {
     const Vec2 vp = avoidance_mps(svv, obs[k]);
     if (vp.x() == 0.0 && vp.y() == 0.0) continue;
     if (peak_active) peak_active[obs[k].peak] = 1;
     f.v_p += vp;
-    if (svv.mode == GuidanceMode::svv) f.v_g += guidance_mps(svv, r_t, vp);
+    if (svv.mode != GuidanceMode::svv) continue;
+    if (memory == nullptr || svv.escape_side != EscapeSide::kept) {
+      f.v_g += guidance_mps(svv, r_t, vp);
+      continue;
+    }
+    // Eq. 17 with memory: the side of c's sign when the obstacle starts to act, kept while it acts.
+    const Vec2 r_p = vp / vp.norm();
+    const double c = r_t.x() * r_p.y() - r_p.x() * r_t.y();
+    int slot = -1;
+    double best = 0.5;  // cos 60°
+    for (int j = 0; j < kept.n; ++j)
+      if (!used[j] && kept.normal[j].dot(obs[k].away) > best) best = kept.normal[j].dot(obs[k].away), slot = j;
+    signed char side = slot >= 0 ? kept.side[slot] : 0;
+    Vec2 r_t0 = slot >= 0 ? kept.r_t[slot] : r_t;
+    if (side == 0 || r_t.dot(r_t0) < EscapeMemory::kRetakeCos) {
+      side = c > 0.0 ? 1 : -1;
+      r_t0 = r_t;
+    }
+    if (slot < 0 && kept.n < EscapeMemory::kSlots) slot = kept.n++;
+    if (slot >= 0) {
+      used[slot] = true;
+      kept.normal[slot] = obs[k].away;
+      kept.r_t[slot] = r_t0;
+      kept.side[slot] = side;
+    }
+    f.v_g += guidance_on_side_mps(svv, vp, side);
+  }
+  if (memory) {  // what acted this step, in order
+    memory->n = 0;
+    for (int j = 0; j < kept.n; ++j)
+      if (used[j]) {
+        memory->normal[memory->n] = kept.normal[j];
+        memory->r_t[memory->n] = kept.r_t[j];
+        memory->side[memory->n++] = kept.side[j];
+      }
   }
   return f;
 }

@@ -23,6 +23,25 @@ Vec2 avoidance_mps(const SvvParams& svv, const Obstacle& ob);
 /// takes ε(−V_Py, V_Px).
 Vec2 guidance_mps(const SvvParams& svv, const Vec2& r_t, const Vec2& v_p);
 
+/// Eq. 17's rotation to the side `side` (+1: ε(V_Py, −V_Px), −1: ε(−V_Py, V_Px)).
+Vec2 guidance_on_side_mps(const SvvParams& svv, const Vec2& v_p, int side);
+
+/// The escape sides one parafoil keeps (SvvParams::escape_side `kept`): an
+/// obstacle is recognised from step to step by its outward normal (within
+/// 60° of the one remembered), not by a peak index, which changes when the
+/// nearest point of one region moves from one peak's slope to the next.
+struct EscapeMemory {
+  static constexpr int kSlots = 4;
+  /// The side is taken afresh once the traction direction has turned more
+  /// than 45° from the one it was taken for (a loiter circle, a final turn:
+  /// the way round that was shorter is no longer).
+  static constexpr double kRetakeCos = 0.70710678118654752;
+  int n = 0;
+  Vec2 normal[kSlots];
+  Vec2 r_t[kSlots];       ///< traction direction when the side was taken
+  signed char side[kSlots] = {};
+};
+
 /// The three fields at one position and their sum (Eq. 21).
 struct SvvField {
   Vec2 v_t = Vec2::Zero();
@@ -34,8 +53,10 @@ struct SvvField {
 /// The SVV resultant at p for a given traction direction field value `v_t`
 /// (traction toward the aim, or the leader's loiter/approach field), over the
 /// obstacles in `obs`. In APF mode V_G is zero. `peak_active`, when non-null,
-/// gets 1 for each peak whose V_P is non-zero here.
+/// gets 1 for each peak whose V_P is non-zero here. `memory`, when non-null,
+/// keeps the escape sides for svv.escape_side `kept`: read and updated (an
+/// obstacle that no longer acts is forgotten).
 SvvField svv_field(const SvvParams& svv, const Vec2& v_t, const Obstacle* obs, int n_obs,
-                   unsigned char* peak_active = nullptr);
+                   unsigned char* peak_active = nullptr, EscapeMemory* memory = nullptr);
 
 }  // namespace pfmc

@@ -197,6 +197,10 @@ double widest_obstacle_radius_m(const TerrainParams& terrain, const Peak& peak) 
   return std::sqrt(peak.xs_m * peak.ys_m) * std::sqrt(std::log(1.0 / terrain.foot_fraction));
 }
 
+double peak_contour_level_m(const TerrainParams& terrain, const Peak& peak, double z_m) {
+  return std::max(z_m - terrain.clearance_margin_m - terrain.base_m, terrain.foot_fraction * peak.height_m);
+}
+
 double obstacle_radius_m(const TerrainParams& terrain, const Peak& peak, double z_m) {
   const double level = z_m - terrain.clearance_margin_m - terrain.base_m;  // contour height above h0
   if (level >= peak.height_m) return -1.0;
@@ -238,6 +242,10 @@ int ObstacleFinder::find(const Vec2& p_m, double z_m, double reach_m, Obstacle* 
     Vec2 g(u * inv_xs_[k], v * inv_ys_[k]);
     const double gn = g.norm();
     ob.away = gn > 0.0 ? Vec2(g / gn) : Vec2(1.0, 0.0);  // exactly on the centre: a fixed choice
+    // A Gaussian's slope on its contour of height ζ is 2·ζ·r/s²; the cylinder's wall does not move.
+    const double zeta = peak_contour_level_m(terrain_, pk, z_m);
+    ob.slope = terrain_.obstacle_model == ObstacleModel::cylinder || r <= 0.0 ? 0.0 : 2.0 * zeta * r / (s * s);
+    ob.sink_room_m = zeta - terrain_.foot_fraction * pk.height_m;
   }
   return n;
 }

@@ -90,7 +90,12 @@ struct Obstacle {
   double radius_m = 0.0;   ///< r_i: contour radius at z - c (or the cylinder radius)
   double distance_m = 0.0; ///< d_i: horizontal distance to the centre (normalised and rescaled for anisotropic peaks)
   Vec2 away = Vec2::Zero();///< unit outward normal of the contour through the position (r_p of Eq. 13)
+  double slope = 0.0;      ///< |∇h| at the boundary [m/m]: how far it moves out per metre the level sinks is 1/slope (0: a wall that does not move)
+  double sink_room_m = 0.0;///< how far the obstacle's level can still sink before it reaches the foot [m]
 };
+
+/// The per-peak rule's contour height ζ above h0 at altitude z [m]: z − c − h0, at least κ·h_i.
+double peak_contour_level_m(const TerrainParams& terrain, const Peak& peak, double z_m);
 
 /// Contour radius r_i(z) of peak `peak` at altitude z [m] (§4), or a negative
 /// number when the peak is not an obstacle at that altitude (z - c ≥ h0 + h_i).

@@ -241,7 +241,7 @@ Scenario parse_scenario(const json& j, const std::string& file) {
   if (j.contains("svv")) {
     const json& s = j["svv"];
     if (rd.object(s, "/svv", {"mode", "omega_mps", "alpha", "beta", "buffer_m", "epsilon", "min_distance_m",
-                                  "lookahead_s"})) {
+                                  "lookahead_s", "sink_lookahead_s", "escape_side"})) {
       sc.svv.mode = rd.named(s, "mode", "/svv", GuidanceMode::svv, kGuidanceModes);
       sc.svv.omega_mps = rd.number(s, "omega_mps", "/svv", sc.svv.omega_mps, kPositive);
       sc.svv.alpha = rd.number(s, "alpha", "/svv", sc.svv.alpha, {0.0, 1.0, true, false});
@@ -250,6 +250,8 @@ Scenario parse_scenario(const json& j, const std::string& file) {
       sc.svv.epsilon = rd.number(s, "epsilon", "/svv", sc.svv.epsilon, kNonNegative);
       sc.svv.min_distance_m = rd.number(s, "min_distance_m", "/svv", sc.svv.min_distance_m, kPositive);
       sc.svv.lookahead_s = rd.number(s, "lookahead_s", "/svv", sc.svv.lookahead_s, {0.0, 120.0});
+      sc.svv.sink_lookahead_s = rd.number(s, "sink_lookahead_s", "/svv", sc.svv.sink_lookahead_s, {0.0, 120.0});
+      sc.svv.escape_side = rd.named(s, "escape_side", "/svv", EscapeSide::kept, kEscapeSides);
       if (sc.svv.alpha >= sc.svv.beta)
         rd.fail("/svv/alpha", "alpha < beta (the field weakens across the buffer)", fmt(sc.svv.alpha));
     }

@@ -275,3 +275,38 @@ TEST(SummedObstacle, FollowingStepToStepAgreesWithAFreshSearch_Eq12) {
   EXPECT_GT(compared, 1000);
   EXPECT_GT(followed, 1200);  // the rest: nothing within the reach (no bound passed), or inside
 }
+
+TEST(SummedObstacle, InsideALongWallTheRadiusIsTheDepthToItsSpine_Eq15) {
+  // Eq. 15 grows the field inside as (r/d)²; for a circle r is its radius,
+  // the depth to its centre. Inside a straight wall of peaks the boundary is
+  // nearly flat (its radius of curvature is kilometres) and the field would
+  // stay at ω_p, below the traction, all the way in: the radius taken is the
+  // depth from the boundary point to the wall's spine instead.
+  TerrainParams t;
+  for (double x = -600.0; x <= 600.0; x += 300.0) t.peaks.push_back(peak(x, 0.0, 1700.0, 180.0));
+  const ObstacleField field(t);
+  std::vector<pfmc::Obstacle> out(field.capacity());
+  const double level = 1400.0, z = altitude_for(t, level);
+  // Just inside the south face, in front of the middle peak.
+  const pfmc::ContourDistance edge = pfmc::contour_distance(t, Vec2(0.0, -400.0), level, 600.0);
+  ASSERT_TRUE(edge.found);
+  const Vec2 p = edge.boundary_m + Vec2(0.0, 10.0);
+  ASSERT_EQ(field.find(p, z, 250.0, out.data()), 1);
+  EXPECT_NEAR(gap(out[0]), -10.0, 0.05);
+  EXPECT_NEAR(out[0].radius_m, -edge.boundary_m.y(), 0.5) << "the spine is the line y = 0";
+  EXPECT_LT(out[0].radius_m, 150.0) << "not the flat front's kilometres";
+}
+
+TEST(SummedObstacle, TheBoundarysSlopeAndTheRoomLeftAboveTheFoot_Eq9) {
+  // The sink look-ahead moves a boundary out by the level's drop over |∇h|:
+  // on a Gaussian's contour of height ζ at radius r, |∇h| = 2ζr/s²; the drop
+  // stops at the foot.
+  TerrainParams t;
+  t.peaks = {peak(0.0, 0.0, 900.0, 180.0)};
+  const ObstacleField field(t);
+  std::vector<pfmc::Obstacle> out(field.capacity());
+  const double level = 400.0, r = 180.0 * std::sqrt(std::log(900.0 / 400.0));
+  ASSERT_EQ(field.find(Vec2(300.0, 0.0), altitude_for(t, level), 300.0, out.data()), 1);
+  EXPECT_NEAR(out[0].slope, 2.0 * 400.0 * r / (180.0 * 180.0), 1e-6);
+  EXPECT_NEAR(out[0].sink_room_m, 400.0 - 20.0, 1e-9);  // foot min(0.05·900, 20) = 20 m
+}

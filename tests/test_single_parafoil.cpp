@@ -80,7 +80,8 @@ json local_minimum(const char* mode) {
     "terrain": {"peaks": [{"x_m": -1000, "y_m": 0, "height_m": 1200, "xs_m": 200, "ys_m": 200}]},
     "energy": {"mode": "homing"}
   })");
-  j["svv"] = {{"mode", mode}};
+  // The paper's fields: no look-ahead of either kind.
+  j["svv"] = {{"mode", mode}, {"lookahead_s", 0.0}, {"sink_lookahead_s", 0.0}};
   return j;
 }
 }  // namespace
@@ -126,7 +127,8 @@ json peak_in_the_wind(double wind_toward_x_mps, double lookahead_s) {
     "energy": {"mode": "homing"}
   })");
   j["wind"] = {{"mean", {{"speed_mps", std::fabs(wind_toward_x_mps)}, {"toward_deg", wind_toward_x_mps < 0 ? 180.0 : 0.0}}}};
-  j["svv"] = {{"lookahead_s", lookahead_s}};
+  // The wind look-ahead alone: the sink look-ahead is off in both.
+  j["svv"] = {{"lookahead_s", lookahead_s}, {"sink_lookahead_s", 0.0}};
   return j;
 }
 
@@ -186,6 +188,37 @@ TEST(WindLookAhead, ATailwindBringsTheReactionForwardAndAHeadwindDoesNot_Eq12) {
   // 0.9 × 10 s × 8 m/s farther out.
   const double xa = a.p[ka].x(), xb = b.p[kb].x();
   EXPECT_LT(xa, xb - 0.9 * 10.0 * 8.0);
+}
+
+TEST(EscapeSide, AWallAcrossThePathIsFlownRoundWhenTheSideIsKept_Eq17) {
+  // Five 1700 m peaks 300 m apart across the line to the target: a 1.2 km
+  // wall. Sliding along it turns the direction to the target, so c = r_t × r_p
+  // changes sign; the paper's rule then reverses the slide, the parafoil
+  // shuttles in front of the wall and strikes it. Keeping the side taken at
+  // first contact carries it round the end.
+  auto wall = [](const char* side) {
+    json j = json::parse(R"({
+      "name": "wall", "dt_s": 0.1, "time_limit_s": 900, "target_m": [0, 0, 0],
+      "parafoils": [{"release_m": [-3000, 30, 1900], "heading_deg": 0}],
+      "energy": {"mode": "homing"}
+    })");
+    json peaks = json::array();
+    for (double y : {-600.0, -300.0, 0.0, 300.0, 600.0})
+      peaks.push_back({{"x_m", -1500.0}, {"y_m", y}, {"height_m", 1700.0}, {"xs_m", 180.0}, {"ys_m", 180.0}});
+    j["terrain"] = {{"peaks", peaks}};
+    j["svv"] = {{"escape_side", side}};
+    return parse(j);
+  };
+  const pfmc::Scenario kept = wall("kept"), paper = wall("paper");
+  Recorder rec;
+  const pfmc::RunResult a = pfmc::simulate(kept, pfmc::nominal_inputs(kept, 1), &rec);
+  const pfmc::RunResult b = pfmc::simulate(paper, pfmc::nominal_inputs(paper, 1));
+  EXPECT_EQ(a.status, pfmc::RunStatus::landed);
+  EXPECT_LT(a.landing_error_m[0], 20.0);
+  double y_max = 0.0, y_min = 0.0;
+  for (const auto& p : rec.p) y_max = std::max(y_max, p.y()), y_min = std::min(y_min, p.y());
+  EXPECT_GT(std::max(y_max, -y_min), 600.0) << "went round an end of the wall";
+  EXPECT_EQ(b.status, pfmc::RunStatus::terrain_strike);
 }
 
 TEST(RunStatus, ARunNotLandedByTheTimeLimitIsATimeout) {
