@@ -8,6 +8,7 @@
 #include "core/lanes.hpp"
 #include "core/vehicle.hpp"
 #include "core/simulate.hpp"
+#include "montecarlo/campaign.hpp"
 #include "montecarlo/config.hpp"
 
 namespace {
@@ -157,8 +158,24 @@ void BM_PairsKernel(benchmark::State& state) {
   }
 }
 
+/// Dispersed runs of a campaign's first case (mild gusts), round-robin over
+/// its first 32 runs: the paper campaign (arg 0) against the terrain family
+/// campaign (arg 1), whose terrain is in the way (docs/performance.md).
+void BM_CampaignRuns(benchmark::State& state) {
+  static const char* const kFiles[] = {"configs/campaign_paper.json", "configs/campaign_terrain_family.json"};
+  const pfmc::Campaign c =
+      pfmc::load_campaign(std::string(PFMC_SOURCE_DIR) + "/" + kFiles[static_cast<int>(state.range(0))]);
+  std::uint64_t run = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(pfmc::simulate_record(c, run, 0));
+    run = (run + 1) % 32;
+  }
+  state.SetLabel(kFiles[static_cast<int>(state.range(0))]);
+}
+
 }  // namespace
 
+BENCHMARK(BM_CampaignRuns)->DenseRange(0, 1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ActuateKernel)->DenseRange(0, 2);
 BENCHMARK(BM_PairsKernel)->DenseRange(0, 2);
 BENCHMARK(BM_PaperRunStrongGusts)->Unit(benchmark::kMillisecond);

@@ -25,6 +25,7 @@ namespace {
 
 /// h − h0 of the peaks near the point of interest, with its derivatives.
 struct LocalTerrain {
+  explicit LocalTerrain(const TerrainParams& terrain) : t(terrain) {}
   const TerrainParams& t;
   int idx[ObstacleField::kMaxPeaks];
   int n = 0;
@@ -200,6 +201,7 @@ ObstacleField::ObstacleField(const TerrainParams& terrain) : terrain_(terrain), 
     inv_xs_.push_back(1.0 / pk.xs_m);
     inv_ys_.push_back(1.0 / pk.ys_m);
     inv_sigma_min_.push_back(1.0 / std::min(pk.xs_m, pk.ys_m));
+    negligible_normalised_.push_back(pk.height_m > kNegligible_m ? std::sqrt(std::log(pk.height_m / kNegligible_m)) : 0.0);
   }
 }
 
@@ -278,7 +280,7 @@ Obstacle term_at(const LocalTerrain& L, const LocalTerrain::Derivs& d, const Vec
 }  // namespace
 
 int ObstacleField::find_summed(const Vec2& p, double level, double reach, Obstacle* out, ObstacleTrack* track) const {
-  LocalTerrain L{terrain_, {}, 0};
+  LocalTerrain L{terrain_};  // idx is filled before it is read: not zeroed
   double sigma_min = std::numeric_limits<double>::infinity(), sigma_max = 0.0;
   const double log_level = std::log(level);
   auto scales = [&] {
@@ -296,8 +298,9 @@ int ObstacleField::find_summed(const Vec2& p, double level, double reach, Obstac
     L.n = track->n_local;
     for (int j = 0; j < L.n; ++j) L.idx[j] = track->local[j];
     scales();
-    bool ok = L.n > 0;
-    int n_out = 0, n_keep = 0;
+    bool ok = L.n > 0 || track->n_regions == 0;
+    int n_keep = 0;
+    double dist[ObstacleTrack::kMaxRegions];
     for (int r = 0; ok && r < track->n_regions; ++r) {
       const Vec2 q = track->q_m[r];
       const LocalTerrain::Derivs& d = track->d[r];
@@ -323,11 +326,22 @@ int ObstacleField::find_summed(const Vec2& p, double level, double reach, Obstac
         ok = false;
         break;
       }
-      const double dist = (q1 - p).norm();
-      if (dist > reach + ObstacleTrack::kSkin_m) continue;
+      const double dq = (q1 - p).norm();
+      if (dq > reach + ObstacleTrack::kSkin_m) continue;
       track->q_m[n_keep] = q1;
-      track->d[n_keep++] = d1;
-      if (dist <= reach) out[n_out++] = term_at(L, d1, p, q1, false, sigma_min, level - foot_m_);
+      track->d[n_keep] = d1;
+      track->group[n_keep] = track->group[r];
+      dist[n_keep++] = dq;
+    }
+    // Each region's nearest followed point (two may be one region's, either
+    // side of a waist: the nearer changes as p moves along).
+    int n_out = 0;
+    for (int a = 0; ok && a < n_keep; ++a) {
+      bool nearest = dist[a] <= reach;
+      for (int b = 0; b < n_keep && nearest; ++b)
+        if (b != a && track->group[b] == track->group[a] && (dist[b] < dist[a] || (dist[b] == dist[a] && b < a)))
+          nearest = false;
+      if (nearest) out[n_out++] = term_at(L, track->d[a], p, track->q_m[a], false, sigma_min, level - foot_m_);
     }
     if (ok) {
       track->n_regions = n_keep;
@@ -347,12 +361,24 @@ int ObstacleField::find_summed(const Vec2& p, double level, double reach, Obstac
     const Peak& pk = terrain_.peaks[k];
     if (!(pk.height_m > 0.0)) continue;
     const double u = (p.x() - pk.x_m) * inv_xs_[k], v = (p.y() - pk.y_m) * inv_ys_[k];
-    const double lo = std::max(0.0, std::sqrt(u * u + v * v) - look * inv_sigma_min_[k]);
-    if (lo > kFarNormalised) continue;
+    const double s_k = std::sqrt(u * u + v * v);
+    // Kept for following too: while followed, p moves up to the skin and
+    // the points followed lie up to the reach and skin from it.
+    if (std::max(0.0, s_k - (look + (track ? ObstacleTrack::kSkin_m : 0.0)) * inv_sigma_min_[k]) >
+        negligible_normalised_[k])
+      continue;
+    const double lo = std::max(0.0, s_k - look * inv_sigma_min_[k]);
     bound += pk.height_m * fm::exp(-lo * lo);
     L.idx[L.n++] = k;
   }
-  if (!(bound > level)) return 0;  // nothing above the level within reach
+  if (!(bound > level)) {  // nothing above the level within reach (and skin: nothing to follow for a while)
+    if (track) {
+      track->age = 1;
+      track->n_regions = 0;
+      track->n_local = 0;
+    }
+    return 0;
+  }
   scales();
   const double step_m = sigma_min / 3.0;  // a marched ray cannot step over a lobe narrower than this
   Vec2 g0;
@@ -388,7 +414,10 @@ int ObstacleField::find_summed(const Vec2& p, double level, double reach, Obstac
       add(p - c, depth_max_m, false);
     }
   }
-  add(inside0 ? Vec2(-g0) : g0, inside0 ? depth_max_m : look, false);
+  // Uphill from outside only where no ray is bracketed: a region the sum
+  // makes without any peak's top above the level (next to a bracketed ray
+  // it finds the same crossing, at the cost of a march).
+  if (inside0 || n_rays == 0) add(inside0 ? Vec2(-g0) : g0, inside0 ? depth_max_m : look, false);
   // Inside, the way out may lie across a ridge line where neither kind of
   // ray looks (at a saddle ∇h vanishes): eight compass rays as well.
   if (inside0)
@@ -468,13 +497,19 @@ int ObstacleField::find_summed(const Vec2& p, double level, double reach, Obstac
     for (int b = a + 1; b < n_cand; ++b)
       if (group[b] == a && cand[b].dist_m < cand[best].dist_m) best = b;
     const Candidate& c = cand[best];
-    const LocalTerrain::Derivs d = L.derivs(c.q);
-    if (!inside0 && track && n_regions < ObstacleTrack::kMaxRegions) {
-      track->q_m[n_regions] = c.q;
-      track->d[n_regions++] = d;
-    }
-    if (inside0 || c.dist_m <= reach) out[n_out++] = term_at(L, d, p, c.q, inside0, sigma_min, level - foot_m_);
+    if (inside0 || c.dist_m <= reach) out[n_out++] = term_at(L, L.derivs(c.q), p, c.q, inside0, sigma_min, level - foot_m_);
   }
+  // Every distinct candidate is followed, with its region: the nearest of a
+  // region may pass from one to another between fresh searches.
+  if (!inside0 && track)
+    for (int a = 0; a < n_cand && n_regions < ObstacleTrack::kMaxRegions; ++a) {
+      bool dup = false;
+      for (int b = 0; b < a && !dup; ++b) dup = (cand[a].q - cand[b].q).squaredNorm() < 1.0;
+      if (dup) continue;
+      track->q_m[n_regions] = cand[a].q;
+      track->d[n_regions] = L.derivs(cand[a].q);
+      track->group[n_regions++] = group[a];
+    }
   if (track && !inside0) {
     track->age = 1;
     track->n_regions = n_regions;

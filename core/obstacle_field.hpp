@@ -27,11 +27,11 @@ double obstacle_level_m(const TerrainParams& terrain, double z_m);
 /// searched afresh every kRefreshSteps calls.
 struct ObstacleTrack {
   static constexpr int kMaxRegions = 8;
-  static constexpr int kRefreshSteps = 10;
+  static constexpr int kRefreshSteps = 20;
   /// The fresh search looks this much beyond the reach [m], so that in
   /// kRefreshSteps steps nothing it did not see can come within the reach
-  /// (25 m/s of closing for 1 s at 0.1 s steps, with room to spare).
-  static constexpr double kSkin_m = 40.0;
+  /// (25 m/s of closing for 2 s at 0.1 s steps, with room to spare).
+  static constexpr double kSkin_m = 70.0;
   /// h − h0 [m], ∇h, the level curve's curvature [1/m] and the peak dominating there, at one point.
   struct Derivs {
     double h = 0.0, kappa = 0.0;
@@ -39,9 +39,10 @@ struct ObstacleTrack {
     int dominant = 0;
   };
   int age = 0;          ///< calls since the fresh search; 0: none to follow
-  int n_regions = 0;
-  Vec2 q_m[kMaxRegions];  ///< each region's nearest boundary point at the last call
+  int n_regions = 0;       ///< points followed (several may belong to one region)
+  Vec2 q_m[kMaxRegions];  ///< boundary points nearest to p along their stretch of the curve, at the last call
   Derivs d[kMaxRegions];  ///< and the terrain's derivatives there
+  int group[kMaxRegions]; ///< the region each point belongs to (points of one region share it)
   int n_local = 0;
   int local[64];
 };
@@ -53,6 +54,11 @@ class ObstacleField {
   /// Summed-terrain peaks farther than this (Eq. 9 exponent, normalised
   /// distance) from the reach add less than e^{−28} of their height: left out.
   static constexpr double kFarNormalised = 5.3;
+  /// A peak that adds less than this anywhere within the reach [m] is left
+  /// out of the summed search: it moves a boundary by at most this over the
+  /// slope there, far inside the search's 0.5 m tolerance where the slope is
+  /// above 0.1, and the search costs one exp per peak left in.
+  static constexpr double kNegligible_m = 0.01;
   /// At most this many peaks take part in one summed evaluation (validate() caps a terrain's peaks at it).
   static constexpr int kMaxPeaks = 64;
 
@@ -85,6 +91,7 @@ class ObstacleField {
   ObstacleFinder per_peak_;
   double foot_m_ = 0.0;
   std::vector<double> inv_xs_, inv_ys_, inv_sigma_min_;
+  std::vector<double> negligible_normalised_;  ///< per peak: beyond this normalised distance it adds under kNegligible_m
 
   int find_summed(const Vec2& p_m, double level_m, double reach_m, Obstacle* out, ObstacleTrack* track) const;
 };

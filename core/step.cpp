@@ -170,7 +170,7 @@ bool hold_obstacles_off(const Model& m, State& s, int i, double wind_mps) {
   if (s.obstacle_skip_m[i] > 0.0 && level >= s.obstacle_skip_level_m[i] && wind_mps <= s.obstacle_skip_wind_mps[i] &&
       (s.x_m[i] - s.obstacle_skip_at_m[i]).squaredNorm() < s.obstacle_skip_m[i] * s.obstacle_skip_m[i])
     return true;
-  const double wind_cap = wind_mps + 5.0;
+  const double wind_cap = wind_mps + 10.0;
   const double reach = m.obstacle_reach_m + m.sc.svv.lookahead_s * wind_cap + Model::kObstacleSkin_m;
   const double low = level - Model::kObstacleLevelSkin_m;
   if (m.obstacles.may_reach(s.x_m[i], low, reach)) {
