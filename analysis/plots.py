@@ -322,6 +322,17 @@ def run_info(summary, run_dir, schema):
     if peaks is None:
         peaks = get(scen, "terrain", "peaks", default=[])
     info["terrain"] = Terrain(peaks, get(scen, "terrain", "base_m", default=0.0))
+    # The obstacle level rule (docs/model.md §4): ground above z - c is obstacle,
+    # never lower than the foot, min(kappa * highest peak, strike height), for the summed rule.
+    terr = info["terrain"]
+    top = max([h for h, *_ in terr.peaks], default=0.0)
+    kappa = fnum(get(scen, "terrain", "foot_fraction", default=0.05), 0.05)
+    strike = fnum(get(scen, "terrain", "strike_height_m", default=20.0), 20.0)
+    info["obstacle"] = {
+        "model": get(scen, "terrain", "obstacle_model", default="summed"),
+        "margin_m": fnum(get(scen, "terrain", "clearance_margin_m", default=50.0), 50.0),
+        "foot_m": max(min(kappa * top, strike), 0.1),
+    }
     tgt = scen.get("target_m") if isinstance(scen.get("target_m"), list) else None
     info["target"] = (fnum(get(tgt, 0), 0.0), fnum(get(tgt, 1), 0.0)) if tgt else (0.0, 0.0)
     info["target_known"] = True
@@ -494,6 +505,33 @@ def fig_top_view(summary, tracks, info, out_dir):
     tds = touchdowns(summary, tracks)
     aims = info["aims"]
 
+    # The obstacle boundaries the avoidance used (summed rule): for the leader and
+    # every parafoil that struck, the contour of h - h0 at its obstacle level at the
+    # step of its strongest avoidance.
+    obstacle_lines = []
+    ob = info.get("obstacle") or {}
+    if terr.peaks and ob.get("model", "summed") == "summed":
+        struck = [k for k, td in tds.items() if td and td[2] not in ("landed", "?")]
+        for k in [0] + [k for k in struck if k != 0]:
+            tr = tracks.get(k)
+            if not tr:
+                continue
+            vp = [math.hypot(a, b) if finite(a) and finite(b) else 0.0 for a, b in zip(tr["vp_x"], tr["vp_y"])]
+            if not vp or max(vp) <= 0.0:
+                continue
+            i = max(range(len(vp)), key=lambda j: vp[j])
+            level = max(tr["z_m"][i] - ob["margin_m"] - terr.base, ob["foot_m"])
+            if level >= terr.max_height() - terr.base:
+                continue
+            ax.contour(X, Y, Z, levels=[terr.base + level], colors=[colour(k)], linewidths=2.2, linestyles="--",
+                       zorder=5)
+            ax.plot(tr["x_m"][i], tr["y_m"][i], marker="o", color=colour(k), mec="k", ms=7, ls="", zorder=7)
+            obstacle_lines.append(Line2D([], [], color=colour(k), lw=2.2, ls="--",
+                                         label="%s: obstacle boundary at\nz = %.0f m (strongest |V_P|, dot)"
+                                         % (parafoil_label(k), tr["z_m"][i])))
+            if len(obstacle_lines) == 3:
+                break
+
     def mark_landing(a, small=False):
         for k, td in tds.items():
             if td:
@@ -531,6 +569,7 @@ def fig_top_view(summary, tracks, info, out_dir):
         extra.append(Line2D([], [], ls="", marker="o", mfc="none", mec="0.3", mew=2, ms=10, label="aim point"))
     if info["target_known"]:
         extra.append(Line2D([], [], ls="", marker="+", color="k", ms=12, mew=2, label="target"))
+    extra += obstacle_lines
     if avoid_any:
         extra.append(Line2D([], [], color="red", lw=7, alpha=0.45,
                             label="$|V_P| > 0$: obstacle avoidance\n(%d parafoil-steps)" % avoid_any))

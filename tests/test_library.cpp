@@ -45,3 +45,41 @@ TEST(PeakAhead, SvvStrikesMeasurablyLessOftenThanApf_McNemar) {
   EXPECT_GT(cc, 5 * (b + 1));
   EXPECT_LE(svv_strikes, runs / 100);  // the library target: at most 1 % here (0.5 % over 1000 runs)
 }
+
+namespace {
+
+struct Outcome {
+  int runs = 0, strikes = 0, collisions = 0;
+};
+
+Outcome outcome(const pfmc::Campaign& c, const std::string& name, int runs) {
+  Outcome o;
+  const std::size_t k = case_index(c, name);
+  for (int run = 0; run < runs; ++run) {
+    const nlohmann::json rec = pfmc::simulate_record(c, run, k);
+    ++o.runs;
+    o.strikes += struck(rec);
+    o.collisions += rec.at("collision_events").get<int>() > 0;
+  }
+  return o;
+}
+
+}  // namespace
+
+TEST(Library, TheScenariosThatMeetTheLibrarysAimKeepMeetingIt) {
+  // The library's aim (docs/campaign.md §6): at most 0.5 % of 1000 mild-gust
+  // runs and 2 % of strong-gust runs with a terrain strike, and no collision.
+  // Met today by peak_ahead (both levels) and peaks_on_path (strong); the
+  // others are reported there, not pinned here, until they meet it.
+  const std::string dir = std::string(PFMC_SOURCE_DIR) + "/configs/";
+  const pfmc::Campaign ahead = pfmc::load_campaign(dir + "campaign_peak_ahead.json");
+  const pfmc::Campaign path = pfmc::load_campaign(dir + "campaign_peaks_on_path.json");
+  const Outcome a = outcome(ahead, "svv", 1000), b = outcome(ahead, "svv_strong", 1000),
+                c = outcome(path, "strong", 1000);
+  std::cout << "peak_ahead svv " << a.strikes << ", svv_strong " << b.strikes << ", peaks_on_path strong " << c.strikes
+            << " strike runs of 1000\n";
+  EXPECT_LE(a.strikes, 5);
+  EXPECT_LE(b.strikes, 20);
+  EXPECT_LE(c.strikes, 20);
+  EXPECT_EQ(a.collisions + b.collisions + c.collisions, 0);
+}
