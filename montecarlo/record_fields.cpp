@@ -158,7 +158,8 @@ const std::array<RecordField, 29> kFields = {{
     {"case", "", "case name (\"nominal\" for pfmc simulate)", F::run, S::none},
     {"gusts", "", "the case's gust model and intensity, {model, mean_speed_mps} or {model, w20_mps, sigma_high_mps}",
      F::run, S::none},
-    {"inputs", "", "the run's inputs: mean_wind, terrain (peaks, redraws), release states, vehicle scale factors",
+    {"inputs", "", "the run's inputs: mean_wind, terrain (peaks, redraws; family when the campaign draws one), release "
+     "states, vehicle scale factors",
      F::run, S::none},
 }};
 
