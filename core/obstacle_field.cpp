@@ -51,27 +51,9 @@ struct LocalTerrain {
     }
     return sum;
   }
-  /// The level curve's curvature through p [1/m]: positive where the region
-  /// above it is convex (1/r on a circular contour of radius r); ∇h to `grad`.
-  double curvature(const Vec2& p, Vec2& grad) const {
-    double hx = 0.0, hy = 0.0, hxx = 0.0, hyy = 0.0, hxy = 0.0;
-    for (int j = 0; j < n; ++j) {
-      const Peak& pk = t.peaks[idx[j]];
-      const double u = (p.x() - pk.x_m) / pk.xs_m, v = (p.y() - pk.y_m) / pk.ys_m;
-      const double e = pk.height_m * fm::exp(-(u * u + v * v));
-      const double ax = 1.0 / pk.xs_m, ay = 1.0 / pk.ys_m;
-      hx += -2.0 * u * ax * e;
-      hy += -2.0 * v * ay * e;
-      hxx += (4.0 * u * u - 2.0) * ax * ax * e;
-      hyy += (4.0 * v * v - 2.0) * ay * ay * e;
-      hxy += 4.0 * u * v * ax * ay * e;
-    }
-    grad = Vec2(hx, hy);
-    const double g2 = hx * hx + hy * hy;
-    if (!(g2 > 0.0)) return 0.0;
-    return -(hxx * hy * hy - 2.0 * hxy * hx * hy + hyy * hx * hx) / (g2 * std::sqrt(g2));
-  }
-  /// h − h0, ∇h, the level curve's curvature and the dominant peak at p, in one pass.
+  /// h − h0, ∇h, the level curve's curvature (positive where the region above
+  /// it is convex: 1/r on a circular contour of radius r) and the dominant
+  /// peak at p, in one pass.
   using Derivs = ObstacleTrack::Derivs;
   Derivs derivs(const Vec2& p) const {
     Derivs d;
@@ -91,17 +73,6 @@ struct LocalTerrain {
     const double hx = d.g.x(), hy = d.g.y(), g2 = hx * hx + hy * hy;
     if (g2 > 0.0) d.kappa = -(hxx * hy * hy - 2.0 * hxy * hx * hy + hyy * hx * hx) / (g2 * std::sqrt(g2));
     return d;
-  }
-  int dominant(const Vec2& p) const {
-    int best = idx[0];
-    double top = -1.0;
-    for (int j = 0; j < n; ++j) {
-      const Peak& pk = t.peaks[idx[j]];
-      const double u = (p.x() - pk.x_m) / pk.xs_m, v = (p.y() - pk.y_m) / pk.ys_m;
-      const double e = pk.height_m * fm::exp(-(u * u + v * v));
-      if (e > top) top = e, best = idx[j];
-    }
-    return best;
   }
 };
 
@@ -169,8 +140,9 @@ double ray_crossing(const LocalTerrain& L, const Vec2& p, const Vec2& d, double 
 /// then back onto the curve, kept while it brings q closer.
 Vec2 slide(const LocalTerrain& L, double log_level, double max_step_m, const Vec2& p, Vec2 q) {
   for (int it = 0; it < 24; ++it) {
-    Vec2 g;
-    const double kappa = L.curvature(q, g);
+    const LocalTerrain::Derivs d = L.derivs(q);
+    const Vec2& g = d.g;
+    const double kappa = d.kappa;
     if (!(g.squaredNorm() > 1e-30)) break;
     const Vec2 n_out = -g.normalized();
     const Vec2 tan(-n_out.y(), n_out.x());
@@ -437,7 +409,7 @@ int ObstacleField::find_summed(const Vec2& p, double level, double reach, Obstac
     const Vec2 q = slide(L, log_level, sigma_min, p, p + t * rays[r].d);
     const double dist = (q - p).norm();
     if (!inside0 && dist > look) continue;
-    cand[n_cand++] = {q, dist, L.dominant(q)};
+    cand[n_cand++] = {q, dist, L.derivs(q).dominant};
   }
   if (n_cand == 0) {
     if (!inside0) {
@@ -451,8 +423,7 @@ int ObstacleField::find_summed(const Vec2& p, double level, double reach, Obstac
     }
     // Deep inside, no way out found: as deep as looked, pushed downhill.
     const Vec2 away = g0.squaredNorm() > 0.0 ? Vec2(-g0.normalized()) : Vec2(1.0, 0.0);
-    out[0] = {L.idx[0], depth_max_m, 0.0, away, g0.norm(), level - foot_m_};
-    out[0].peak = L.dominant(p);
+    out[0] = {L.derivs(p).dominant, depth_max_m, 0.0, away, g0.norm(), level - foot_m_};
     return 1;
   }
 

@@ -167,17 +167,17 @@ void hold_terrain_off(const Model& m, State& s, int i, double x_m, double y_m, d
 bool hold_obstacles_off(const Model& m, State& s, int i, double wind_mps) {
   if (m.in.terrain.obstacle_model != ObstacleModel::summed) return false;
   const double level = obstacle_level_m(m.in.terrain, s.pos_m[i].z());
-  if (s.obstacle_skip_m[i] > 0.0 && level >= s.obstacle_skip_level_m[i] && wind_mps <= s.obstacle_skip_wind_mps[i] &&
-      (s.x_m[i] - s.obstacle_skip_at_m[i]).squaredNorm() < s.obstacle_skip_m[i] * s.obstacle_skip_m[i])
+  if (s.obstacle_skip[i] && level >= s.obstacle_skip_level_m[i] && wind_mps <= s.obstacle_skip_wind_mps[i] &&
+      (s.x_m[i] - s.obstacle_skip_at_m[i]).squaredNorm() < Model::kObstacleSkin_m * Model::kObstacleSkin_m)
     return true;
   const double wind_cap = wind_mps + 10.0;
   const double reach = m.obstacle_reach_m + m.sc.svv.lookahead_s * wind_cap + Model::kObstacleSkin_m;
   const double low = level - Model::kObstacleLevelSkin_m;
   if (m.obstacles.may_reach(s.x_m[i], low, reach)) {
-    s.obstacle_skip_m[i] = -1.0;
+    s.obstacle_skip[i] = 0;
     return false;
   }
-  s.obstacle_skip_m[i] = Model::kObstacleSkin_m;
+  s.obstacle_skip[i] = 1;
   s.obstacle_skip_at_m[i] = s.x_m[i];
   s.obstacle_skip_level_m[i] = low;
   s.obstacle_skip_wind_mps[i] = wind_cap;
@@ -272,7 +272,7 @@ State initial_state(const Model& m) {
   s.terrain_skip_slope.assign(n, 0.0);
   s.terrain_skip_reach_m.assign(n, -1.0);
   s.obs_buf.resize(static_cast<std::size_t>(n) * m.obstacles.capacity());
-  s.obstacle_skip_m.assign(n, -1.0);
+  s.obstacle_skip.assign(n, 0);
   s.obstacle_skip_level_m.assign(n, 0.0);
   s.obstacle_skip_wind_mps.assign(n, 0.0);
   s.obstacle_skip_at_m.assign(n, Vec2::Zero());

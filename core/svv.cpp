@@ -28,18 +28,18 @@ Vec2 avoidance_mps(const SvvParams& svv, const Obstacle& ob) {
   return avoidance_strength_mps(svv, ob.distance_m, ob.radius_m) * ob.away;
 }
 
+Vec2 guidance_on_side_mps(const SvvParams& svv, const Vec2& v_p, int side) {
+  return side > 0 ? Vec2(svv.epsilon * Vec2(v_p.y(), -v_p.x())) : Vec2(svv.epsilon * Vec2(-v_p.y(), v_p.x()));
+}
+
 Vec2 guidance_mps(const SvvParams& svv, const Vec2& r_t, const Vec2& v_p) {
   const double n = v_p.norm();
   if (n == 0.0) return Vec2::Zero();
   const Vec2 r_p = v_p / n;
   const double c = r_t.x() * r_p.y() - r_p.x() * r_t.y();
-  if (c > 0.0) return svv.epsilon * Vec2(v_p.y(), -v_p.x());
-  return svv.epsilon * Vec2(-v_p.y(), v_p.x());
+  return guidance_on_side_mps(svv, v_p, c > 0.0 ? 1 : -1);
 }
 
-Vec2 guidance_on_side_mps(const SvvParams& svv, const Vec2& v_p, int side) {
-  return side > 0 ? Vec2(svv.epsilon * Vec2(v_p.y(), -v_p.x())) : Vec2(svv.epsilon * Vec2(-v_p.y(), v_p.x()));
-}
 
 SvvField svv_field(const SvvParams& svv, const Vec2& v_t, const Obstacle* obs, int n_obs,
                    unsigned char* peak_active, EscapeMemory* memory) {

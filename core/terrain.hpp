@@ -31,8 +31,8 @@ struct ContourDistance {
 /// along the level curve. The reported distance is never more than
 /// tolerance_m beyond the true one where the region's boundary turns no
 /// tighter than the peaks' scales (tests/test_terrain.cpp samples h around p
-/// to check it). Not yet used by the guidance, which still takes one
-/// obstacle per peak (docs/model.md §4).
+/// to check it). The exhaustive reference the step loop's faster search
+/// (core/obstacle_field.hpp) is tested against.
 ContourDistance contour_distance(const TerrainParams& terrain, const Vec2& p_m, double level_m, double reach_m,
                                  int rays = 64, double tolerance_m = 0.5);
 
@@ -87,7 +87,7 @@ class TerrainBound {
 /// One SVV obstacle as seen from a horizontal position at one altitude.
 struct Obstacle {
   int peak = -1;           ///< index into TerrainParams::peaks
-  double radius_m = 0.0;   ///< r_i: contour radius at z - c (or the cylinder radius)
+  double radius_m = 0.0;   ///< r_i: contour radius at z - c, the cylinder radius, or (summed) the boundary's radius of curvature
   double distance_m = 0.0; ///< d_i: horizontal distance to the centre (normalised and rescaled for anisotropic peaks)
   Vec2 away = Vec2::Zero();///< unit outward normal of the contour through the position (r_p of Eq. 13)
   double slope = 0.0;      ///< |∇h| at the boundary [m/m]: how far it moves out per metre the level sinks is 1/slope (0: a wall that does not move)

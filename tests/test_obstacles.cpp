@@ -90,7 +90,7 @@ TEST(SummedObstacle, AgreesWithTheExhaustiveRaySearchOnAnEllipticPeak_Eq12) {
   t.peaks = {peak(0.0, 0.0, 1000.0, 300.0, 120.0)};
   const ObstacleField field(t);
   std::vector<pfmc::Obstacle> out(field.capacity());
-  for (const Vec2 p : {Vec2(450.0, 150.0), Vec2(-100.0, 260.0), Vec2(380.0, -40.0), Vec2(60.0, 40.0)}) {
+  for (const Vec2& p : {Vec2(450.0, 150.0), Vec2(-100.0, 260.0), Vec2(380.0, -40.0), Vec2(60.0, 40.0)}) {
     const pfmc::ContourDistance ref = pfmc::contour_distance(t, p, 500.0, 600.0);
     ASSERT_TRUE(ref.found);
     ASSERT_EQ(field.find(p, altitude_for(t, 500.0), 600.0, out.data()), 1);
