@@ -86,7 +86,13 @@ Vec2 follower_command_mps2(const FormationParams& f, const FollowerInputs& in) {
   Vec2 u_form = -f.k_position_s2 * in.consensus_error_m;
   const double un2 = u_form.squaredNorm();
   if (un2 > f.max_formation_accel_mps2 * f.max_formation_accel_mps2) u_form *= f.max_formation_accel_mps2 / std::sqrt(un2);
-  const Vec2 v_ref = (1.0 - a) * in.v_d_mps + a * in.v_svv_mps;
+  Vec2 v_d = in.v_d_mps;
+  const Vec2& away = in.terrain_away;
+  if (away.x() != 0.0 || away.y() != 0.0) {
+    u_form -= std::min(0.0, u_form.dot(away)) * away;
+    v_d -= std::min(0.0, v_d.dot(away)) * away;
+  }
+  const Vec2 v_ref = (1.0 - a) * v_d + a * in.v_svv_mps;
   const Vec2 u_vel = velocity_term_mps2(f.lambda_s, keep * f.eta_s, in.v_mps, in.consensus_velocity_mps, v_ref,
                                         (1.0 - a) * in.v_d_dot_mps2);
   return keep * u_form + u_vel + obstacle_term_mps2(a * f.k_v_s, f.rho0, in.svv_mps, in.repulsion_sum_m);

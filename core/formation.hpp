@@ -61,6 +61,9 @@ struct FollowerInputs {
   Vec2 repulsion_sum_m = Vec2::Zero();         ///< Σ_k P_ik (x_i − x_k)
   double avoidance_weight = 0.0;               ///< a_i in [0, 1]
   double nearest_m = 1e30;                     ///< predicted nearest-neighbour distance
+  /// Unit direction away from the terrain acting on it (its V_P's), or zero:
+  /// the pull of Eq. 19 and v_d lose their components against it.
+  Vec2 terrain_away = Vec2::Zero();
 };
 
 /// Eq. 18, u_i = u_form + u_vel + u_obs, with pfmc's limits and priorities
@@ -68,8 +71,10 @@ struct FollowerInputs {
 /// the avoidance weight a hands the reference velocity to v_svv and scales
 /// the formation terms and v̇_d by (1 − a); the separation factor (1 at
 /// separation_full_m, 0 at separation_zero_m) scales Eq. 19 and the η
-/// consensus; Eq. 22's k_V·V_i is weighted by a. With a = 0, neighbours far
-/// away and no saturation this is exactly Eq. 19 + 20 + 22 [m/s²].
+/// consensus; Eq. 22's k_V·V_i is weighted by a; with terrain_away set, the
+/// Eq. 19 term and v_d lose their components toward the terrain. With a = 0,
+/// no terrain, neighbours far away and no saturation this is exactly
+/// Eq. 19 + 20 + 22 [m/s²].
 Vec2 follower_command_mps2(const FormationParams& f, const FollowerInputs& in);
 
 /// Eq. 30: the closed-loop matrix of the followers' linearised error dynamics

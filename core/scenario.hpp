@@ -134,6 +134,16 @@ struct SvvParams {
   /// reverses it, and it shuttles to and fro in front of the wall until it
   /// strikes (configs/ridge.json).
   EscapeSide escape_side = EscapeSide::kept;
+  /// En route, each obstacle is also taken nearer by the parafoil's own air
+  /// velocity toward it times this [s]: the wind's drift above plus this
+  /// make the point the ground velocity carries it to. Negative: the time
+  /// the vehicle needs to turn away, 90° at its turn rate plus its response
+  /// time (5.5 s for the paper's vehicle); 0: wind only.
+  double closing_lookahead_s = -1.0;
+  /// En route, the avoidance priority a also stretches the glide: the
+  /// commanded slope moves toward the shallowest by a, so a parafoil that
+  /// meets terrain keeps the height it has.
+  bool stretch_glide = true;
 };
 
 /// One directed edge of the communication graph: `to` receives from `from`.
@@ -162,6 +172,10 @@ struct FormationParams {
   double separation_lookahead_s = 4.0;      ///< P_ik at the predicted closest approach within this
   double repulsion_cutoff_m = 150.0;        ///< P_ik beyond this is below 1e-4 and skipped
   double avoidance_lookahead_s = 8.0;       ///< avoidance has full priority when a contour is this close in time
+  /// A follower whose avoidance acts drops the part of Eq. 19's pull and of
+  /// v_d that points into the obstacle: its slot may lie beyond terrain it
+  /// cannot clear, and it must not be pulled into it.
+  bool yield_to_terrain = true;
 };
 
 /// Leader energy management (docs/model.md §8).

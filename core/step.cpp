@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <numbers>
 
 #include "core/vehicle.hpp"
 
@@ -171,7 +172,7 @@ bool hold_obstacles_off(const Model& m, State& s, int i, double wind_mps) {
       (s.x_m[i] - s.obstacle_skip_at_m[i]).squaredNorm() < Model::kObstacleSkin_m * Model::kObstacleSkin_m)
     return true;
   const double wind_cap = wind_mps + 10.0;
-  const double reach = m.obstacle_reach_m + m.sc.svv.lookahead_s * wind_cap + Model::kObstacleSkin_m;
+  const double reach = m.obstacle_reach_m + m.sc.svv.lookahead_s * wind_cap + m.closing_reach_m[i] + Model::kObstacleSkin_m;
   const double low = level - Model::kObstacleLevelSkin_m;
   if (m.obstacles.may_reach(s.x_m[i], low, reach)) {
     s.obstacle_skip[i] = 0;
@@ -217,6 +218,16 @@ Model compile_model(const Scenario& sc, const RunInputs& in, lanes::Isa isa, Pai
   m.h0_m = in.terrain.base_m;
   m.n_peaks = static_cast<int>(in.terrain.peaks.size());
   m.obstacle_reach_m = sc.svv.buffer_m;
+  m.closing_lookahead_s.assign(m.n, 0.0);
+  m.closing_reach_m.assign(m.n, 0.0);
+  for (int i = 0; i < m.n; ++i) {
+    const VehicleParams& vp = in.vehicles[i];
+    const double t = sc.svv.closing_lookahead_s >= 0.0
+                         ? sc.svv.closing_lookahead_s
+                         : 0.5 * std::numbers::pi / vp.max_turn_rate_rad_s + vp.response_time_s;
+    m.closing_lookahead_s[i] = t;
+    m.closing_reach_m[i] = t * vp.max_airspeed_mps;
+  }
   m.tan_plan = -1.0 / sc.energy.planning_glide_ratio;
   m.cos_plan = 1.0 / std::sqrt(1.0 + m.tan_plan * m.tan_plan);
   m.aim_m.resize(n);
@@ -391,8 +402,8 @@ void guide(const Model& m, State& s) {
   auto guide_one = [&](int i, const Vec2& v_t, bool en_route) {
     const double wind = s.wind_est_mps[i].norm();
     // Obstacles are looked for as far as the buffer plus the look-ahead's
-    // drift in the wind believed in.
-    const double reach = m.obstacle_reach_m + sc.svv.lookahead_s * wind;
+    // drift in the wind believed in (and en route its own closing).
+    const double reach = m.obstacle_reach_m + sc.svv.lookahead_s * wind + (en_route ? m.closing_reach_m[i] : 0.0);
     Obstacle* ob = s.obs_buf.data() + static_cast<std::size_t>(i) * m.obstacles.capacity();
     int n_obs = 0;
     if (hold_obstacles_off(m, s, i, wind))
@@ -418,6 +429,14 @@ void guide(const Model& m, State& s) {
       // it too made every approach react early and the formation crowd
       // (docs/model.md §4).
       ob[q].distance_m -= sc.svv.lookahead_s * std::max(0.0, -s.wind_est_mps[i].dot(ob[q].away));
+      // En route, also by its own air velocity toward it over the time it
+      // needs to turn away: the wind alone let a parafoil flying at a steep
+      // face see it 30 m out, too late to turn (configs/ridge.json). In the
+      // landing pattern the turns are the plan's own.
+      if (en_route) {
+        const Vec2 air = s.v_mps[i] - s.wind_est_mps[i];
+        ob[q].distance_m -= m.closing_lookahead_s[i] * std::max(0.0, -air.dot(ob[q].away));
+      }
       // En route, also by how far the boundary moves out as the level sinks
       // with the parafoil for sink_lookahead_s (no lower than the foot, below
       // which nothing grows): that drop over the slope there, at most the buffer.
@@ -621,6 +640,7 @@ void control(const Model& m, State& s) {
     s.v_svv_mps[i] = dir_i * ground_speed_along(dir_i, m.in.vehicles[i].trim_airspeed_mps * m.cos_plan, s.wind_est_mps[i]);
   }
   const char* airborne = s.airborne.data();
+  const bool en_route = s.leader_up && (s.leader_phase == Phase::homing || s.leader_phase == Phase::approach);
   for (int i = 0; i < n; ++i) {
     if (!airborne[i]) continue;
     const Vec2& V_i = s.field_total_mps[i];
@@ -640,6 +660,8 @@ void control(const Model& m, State& s) {
       fi.v_svv_mps = v_svv;
       fi.repulsion_sum_m = s.rep_m[i];
       fi.avoidance_weight = a;
+      if (F.yield_to_terrain && en_route && s.field[i].v_p.squaredNorm() > 0.0)
+        fi.terrain_away = s.field[i].v_p.normalized();
       // Only distances below separation_full_m matter to Eq. 18's priorities.
       fi.nearest_m = s.nearest_sq_m2[i] < m.sep_full_sq_m2 ? std::sqrt(s.nearest_sq_m2[i]) : F.separation_full_m;
       s.u_mps2[i] = follower_command_mps2(F, fi);
@@ -647,6 +669,7 @@ void control(const Model& m, State& s) {
       s.u_mps2[i] = velocity_term_mps2(F.lambda_s, 0.0, s.v_mps[i], Vec2::Zero(), v_svv, Vec2::Zero()) + u_obs;
     }
   }
+  const bool stretch = sc.svv.stretch_glide && en_route;
   for (int i = 0; i < n; ++i) {
     if (!airborne[i]) continue;
     // Vertical channel: each parafoil's own glide slope to its own aim.
@@ -661,6 +684,12 @@ void control(const Model& m, State& s) {
       // Land when the leader lands: the leader's time to go, flown at this
       // parafoil's own ground speed, is its distance to go.
       s.tan_gamma_cmd[i] = glide_slope_command_tan(h_i, s_lead_ground * gs * inv_gs_lead, gs, vh);
+    }
+    // En route, terrain ahead asks for height more than for the plan's
+    // slope: the loiter burns what is left over.
+    if (stretch) {
+      const double shallow = column(m.veh_consts, m.np, 3)[i];
+      if (shallow > s.tan_gamma_cmd[i]) s.tan_gamma_cmd[i] += s.avoid_w[i] * (shallow - s.tan_gamma_cmd[i]);
     }
   }
 }

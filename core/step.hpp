@@ -56,6 +56,9 @@ struct Model {
   double h0_m = 0.0;               ///< terrain base
   int n_peaks = 0;
   double obstacle_reach_m = 0.0;   ///< obstacles are looked for this far beyond their contour (plus the look-ahead)
+  /// Per parafoil: svv.closing_lookahead_s as used [s], and the farthest its
+  /// own air velocity carries it in that time [m].
+  std::vector<double> closing_lookahead_s, closing_reach_m;
   /// The summed search is held off while a parafoil stays within this
   /// horizontal travel [m] and obstacle-level drop [m] of a bound that saw nothing.
   static constexpr double kObstacleSkin_m = 150.0, kObstacleLevelSkin_m = 60.0;

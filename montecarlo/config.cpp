@@ -241,7 +241,8 @@ Scenario parse_scenario(const json& j, const std::string& file) {
   if (j.contains("svv")) {
     const json& s = j["svv"];
     if (rd.object(s, "/svv", {"mode", "omega_mps", "alpha", "beta", "buffer_m", "epsilon", "min_distance_m",
-                                  "lookahead_s", "sink_lookahead_s", "escape_side"})) {
+                                  "lookahead_s", "sink_lookahead_s", "escape_side", "closing_lookahead_s",
+                                  "stretch_glide"})) {
       sc.svv.mode = rd.named(s, "mode", "/svv", GuidanceMode::svv, kGuidanceModes);
       sc.svv.omega_mps = rd.number(s, "omega_mps", "/svv", sc.svv.omega_mps, kPositive);
       sc.svv.alpha = rd.number(s, "alpha", "/svv", sc.svv.alpha, {0.0, 1.0, true, false});
@@ -252,6 +253,9 @@ Scenario parse_scenario(const json& j, const std::string& file) {
       sc.svv.lookahead_s = rd.number(s, "lookahead_s", "/svv", sc.svv.lookahead_s, {0.0, 120.0});
       sc.svv.sink_lookahead_s = rd.number(s, "sink_lookahead_s", "/svv", sc.svv.sink_lookahead_s, {0.0, 120.0});
       sc.svv.escape_side = rd.named(s, "escape_side", "/svv", EscapeSide::kept, kEscapeSides);
+      // Absent: the vehicle's own turn-away time (core/scenario.hpp).
+      sc.svv.closing_lookahead_s = rd.number(s, "closing_lookahead_s", "/svv", sc.svv.closing_lookahead_s, {0.0, 120.0});
+      sc.svv.stretch_glide = rd.boolean(s, "stretch_glide", "/svv", sc.svv.stretch_glide);
       if (sc.svv.alpha >= sc.svv.beta)
         rd.fail("/svv/alpha", "alpha < beta (the field weakens across the buffer)", fmt(sc.svv.alpha));
     }
@@ -267,7 +271,7 @@ Scenario parse_scenario(const json& j, const std::string& file) {
     if (rd.object(f, "/formation", {"offsets_m", "landing_offsets_m", "edges", "k_position_s2", "lambda_s", "eta_s", "k_v_s",
                                     "rho0", "max_formation_accel_mps2", "max_ref_accel_mps2", "separation_full_m",
                                     "separation_zero_m", "separation_lookahead_s", "repulsion_cutoff_m",
-                                    "avoidance_lookahead_s", "ref_turn_rate_deg_s"})) {
+                                    "avoidance_lookahead_s", "ref_turn_rate_deg_s", "yield_to_terrain"})) {
       auto read_offsets = [&](const char* key, std::vector<Vec2>& out) {
         const std::string ptr = std::string("/formation/") + key;
         const json& o = f[key];
@@ -312,6 +316,7 @@ Scenario parse_scenario(const json& j, const std::string& file) {
       F.separation_lookahead_s = rd.number(f, "separation_lookahead_s", "/formation", F.separation_lookahead_s, kNonNegative);
       F.repulsion_cutoff_m = rd.number(f, "repulsion_cutoff_m", "/formation", F.repulsion_cutoff_m, kPositive);
       F.avoidance_lookahead_s = rd.number(f, "avoidance_lookahead_s", "/formation", F.avoidance_lookahead_s, kPositive);
+      F.yield_to_terrain = rd.boolean(f, "yield_to_terrain", "/formation", F.yield_to_terrain);
       F.ref_turn_rate_rad_s = rd.number(f, "ref_turn_rate_deg_s", "/formation", F.ref_turn_rate_rad_s / kDeg, {0.0, 90.0, true, false}) * kDeg;
       if (F.separation_zero_m >= F.separation_full_m)
         rd.fail("/formation/separation_zero_m", "less than separation_full_m (" + fmt(F.separation_full_m) + ")", fmt(F.separation_zero_m));

@@ -344,6 +344,36 @@ TEST(Formation, FullAvoidancePriorityHandsTheReferenceToOwnSvv_Eq18) {
   EXPECT_NEAR(u.y(), 9.0, 1e-12);
 }
 
+TEST(Formation, AFollowerYieldsToTerrainItsSlotLiesBeyond_Eq18) {
+  // Terrain acts with V_P pointing −x (the obstacle lies toward +x): the parts
+  // of Eq. 19's pull and of v_d toward +x are dropped, the rest is kept.
+  pfmc::FormationParams f;
+  f.k_position_s2 = 0.01;
+  f.max_formation_accel_mps2 = 10.0;
+  f.lambda_s = 0.5;
+  f.eta_s = 0.3;
+  f.k_v_s = 0.5;
+  f.rho0 = 0.02;
+  pfmc::FollowerInputs in = sample_follower();  // consensus error (30, −40), v_d (11, 0)
+  in.consensus_error_m = Vec2(-30.0, -40.0);    // u_form = (0.3, 0.4): pulls toward the terrain
+  in.avoidance_weight = 0.5;
+  const Vec2 open = pfmc::follower_command_mps2(f, in);
+  in.terrain_away = Vec2(-1.0, 0.0);
+  const Vec2 u = pfmc::follower_command_mps2(f, in);
+  // keep = (1 − a) = 0.5. Without yielding: u_form·keep = (0.15, 0.2) and
+  // λ(v_ref − v) with v_ref = ½·(11, 0) + ½·(0, 11) = (5.5, 5.5). Yielding:
+  // u_form loses x → (0, 0.4)·keep = (0, 0.2); v_d loses x → v_ref = (0, 5.5),
+  // so the x command falls by 0.15 (Eq. 19) + 0.5·5.5 (v_d) and y is unchanged.
+  EXPECT_NEAR(open.x() - u.x(), 0.15 + 0.5 * 5.5, 1e-12);
+  EXPECT_NEAR(open.y() - u.y(), 0.0, 1e-12);
+  // A pull away from the terrain is not touched.
+  in.consensus_error_m = Vec2(30.0, -40.0);
+  in.v_d_mps = Vec2(-11.0, 0.0);
+  const Vec2 away = pfmc::follower_command_mps2(f, in);
+  in.terrain_away = Vec2::Zero();
+  EXPECT_EQ(away, pfmc::follower_command_mps2(f, in));
+}
+
 TEST(Formation, CloseNeighbourSwitchesFormationKeepingOff_Eq18) {
   pfmc::FormationParams f;  // separation_zero 15 m, full 40 m
   f.k_position_s2 = 0.01;

@@ -24,10 +24,12 @@ bool struck(const nlohmann::json& rec) { return rec.at("status") == "terrain_str
 
 TEST(PeakAhead, SvvStrikesMeasurablyLessOftenThanApf_McNemar) {
   // configs/campaign_peak_ahead.json: one 1900 m peak on the line to the
-  // target, mild gusts, the same dispersed runs for both methods. The pairs
-  // where exactly one method struck decide: SVV-only strikes b, APF-only c.
+  // target, mild gusts, the same dispersed runs for both methods, both flown
+  // with the paper's fields (the *_paper_fields cases: the claim is the
+  // paper's; with pfmc's look-aheads APF turns away in time as well). The
+  // pairs where exactly one method struck decide: SVV-only strikes b, APF-only c.
   const pfmc::Campaign c = pfmc::load_campaign(std::string(PFMC_SOURCE_DIR) + "/configs/campaign_peak_ahead.json");
-  const std::size_t svv = case_index(c, "svv"), apf = case_index(c, "apf");
+  const std::size_t svv = case_index(c, "svv_paper_fields"), apf = case_index(c, "apf_paper_fields");
   const int runs = 300;
   std::int64_t b = 0, cc = 0, svv_strikes = 0, apf_strikes = 0;
   for (int run = 0; run < runs; ++run) {

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/simulate.hpp"
+#include "core/step.hpp"
 #include "core/terrain.hpp"
 #include "montecarlo/config.hpp"
 
@@ -80,8 +81,12 @@ json local_minimum(const char* mode) {
     "terrain": {"peaks": [{"x_m": -1000, "y_m": 0, "height_m": 1200, "xs_m": 200, "ys_m": 200}]},
     "energy": {"mode": "homing"}
   })");
-  // The paper's fields: no look-ahead of either kind.
-  j["svv"] = {{"mode", mode}, {"lookahead_s", 0.0}, {"sink_lookahead_s", 0.0}};
+  // The paper's fields: no look-ahead of any kind, the paper's glide.
+  j["svv"] = {{"mode", mode},
+              {"lookahead_s", 0.0},
+              {"sink_lookahead_s", 0.0},
+              {"closing_lookahead_s", 0.0},
+              {"stretch_glide", false}};
   return j;
 }
 }  // namespace
@@ -127,8 +132,12 @@ json peak_in_the_wind(double wind_toward_x_mps, double lookahead_s) {
     "energy": {"mode": "homing"}
   })");
   j["wind"] = {{"mean", {{"speed_mps", std::fabs(wind_toward_x_mps)}, {"toward_deg", wind_toward_x_mps < 0 ? 180.0 : 0.0}}}};
-  // The wind look-ahead alone: the sink look-ahead is off in both.
-  j["svv"] = {{"lookahead_s", lookahead_s}, {"sink_lookahead_s", 0.0}};
+  // The wind look-ahead alone: the sink and closing look-aheads and the glide
+  // stretch are off in both.
+  j["svv"] = {{"lookahead_s", lookahead_s},
+              {"sink_lookahead_s", 0.0},
+              {"closing_lookahead_s", 0.0},
+              {"stretch_glide", false}};
   return j;
 }
 
@@ -188,6 +197,73 @@ TEST(WindLookAhead, ATailwindBringsTheReactionForwardAndAHeadwindDoesNot_Eq12) {
   // 0.9 × 10 s × 8 m/s farther out.
   const double xa = a.p[ka].x(), xb = b.p[kb].x();
   EXPECT_LT(xa, xb - 0.9 * 10.0 * 8.0);
+}
+
+namespace {
+/// peak_in_the_wind in calm air with only the closing look-ahead (the vehicle's
+/// own, or the given one) and the glide stretch as asked.
+pfmc::Scenario peak_ahead_calm(const json& closing_lookahead_s, bool stretch) {
+  json j = peak_in_the_wind(0.0, 0.0);
+  if (!closing_lookahead_s.is_null())
+    j["svv"]["closing_lookahead_s"] = closing_lookahead_s;
+  else
+    j["svv"].erase("closing_lookahead_s");
+  j["svv"]["stretch_glide"] = stretch;
+  return parse(j);
+}
+}  // namespace
+
+TEST(ClosingLookAhead, DefaultIsTheVehiclesTimeToTurnAway_Eq12) {
+  // 90° at 0.35 rad/s (about 20 °/s) plus a 1 s response: 5.49 s, and the
+  // farthest it flies toward terrain in that time at 14 m/s.
+  const pfmc::Scenario sc = peak_ahead_calm(nullptr, false);
+  const pfmc::RunInputs in = pfmc::nominal_inputs(sc, 1);
+  const pfmc::Model m = pfmc::compile_model(sc, in);
+  const double t = 0.5 * 3.14159265358979324 / 0.35 + 1.0;
+  EXPECT_NEAR(m.closing_lookahead_s[0], t, 1e-12);
+  EXPECT_NEAR(m.closing_reach_m[0], t * 14.0, 1e-12);
+  EXPECT_EQ(pfmc::compile_model(peak_ahead_calm(3.0, false), in).closing_lookahead_s[0], 3.0);
+}
+
+TEST(ClosingLookAhead, FlyingAtAPeakInCalmAirBringsTheReactionForward_Eq12) {
+  // In calm air the wind look-ahead does nothing; the closing look-ahead
+  // takes the peak nearer by the airspeed toward it × 5.5 s, so the reaction
+  // starts about 5.5 s of flight farther out, on the same path until then.
+  const pfmc::Scenario with = peak_ahead_calm(nullptr, false), without = peak_ahead_calm(0.0, false);
+  Recorder a, b;
+  const pfmc::RunResult ra = pfmc::simulate(with, pfmc::nominal_inputs(with, 1), &a);
+  const pfmc::RunResult rb = pfmc::simulate(without, pfmc::nominal_inputs(without, 1), &b);
+  const int ka = first_avoidance_step(a), kb = first_avoidance_step(b);
+  ASSERT_GT(ka, 0);
+  ASSERT_GT(kb, ka);
+  for (int k = 0; k <= ka; ++k) ASSERT_EQ(a.p[k], b.p[k]) << "step " << k;
+  // 5.5 s at the horizontal airspeed (12 m/s × cos 18°), less what the
+  // contour grows while the level sinks over those 5 s.
+  EXPECT_LT(a.p[ka].x(), b.p[kb].x() - 0.8 * 5.5 * 11.4);
+  EXPECT_EQ(ra.status, pfmc::RunStatus::landed);
+  EXPECT_EQ(rb.status, pfmc::RunStatus::landed);
+}
+
+TEST(StretchGlide, TerrainAheadEnRouteKeepsTheHeight_Eq1) {
+  // The same approach with and without the stretch: identical until the peak
+  // first acts; then the stretched glide is shallower, so when each passes
+  // abeam of the peak (x = −1500 m) it is higher, and never lower on the way.
+  const pfmc::Scenario with = peak_ahead_calm(0.0, true), without = peak_ahead_calm(0.0, false);
+  Recorder a, b;
+  pfmc::simulate(with, pfmc::nominal_inputs(with, 1), &a);
+  pfmc::simulate(without, pfmc::nominal_inputs(without, 1), &b);
+  const int k0 = first_avoidance_step(a);
+  ASSERT_GT(k0, 0);
+  ASSERT_EQ(k0, first_avoidance_step(b));
+  for (int k = 0; k <= k0; ++k) ASSERT_EQ(a.p[k], b.p[k]) << "step " << k;
+  auto abeam = [](const Recorder& r) {
+    for (const pfmc::Vec3& p : r.p)
+      if (p.x() >= -1500.0) return p.z();
+    return -1.0;
+  };
+  const double za = abeam(a), zb = abeam(b);
+  std::cout << "abeam of the peak: " << za << " m stretched, " << zb << " m not\n";
+  EXPECT_GT(za, zb + 10.0);
 }
 
 TEST(EscapeSide, AWallAcrossThePathIsFlownRoundWhenTheSideIsKept_Eq17) {
