@@ -164,15 +164,16 @@ void hold_terrain_off(const Model& m, State& s, int i, double x_m, double y_m, d
 /// True while the summed obstacle search may be skipped for parafoil i: a
 /// bound found no obstacle within the reach plus a skin, at a level the skin
 /// lower, and the parafoil is still within the skin of where it looked, with
-/// no more wind than the reach allowed for.
-bool hold_obstacles_off(const Model& m, State& s, int i, double wind_mps) {
+/// no more look-ahead reach (beyond the buffer, lookahead_m) than it allowed for.
+bool hold_obstacles_off(const Model& m, State& s, int i, double lookahead_m) {
   if (m.in.terrain.obstacle_model != ObstacleModel::summed) return false;
   const double level = obstacle_level_m(m.in.terrain, s.pos_m[i].z());
-  if (s.obstacle_skip[i] && level >= s.obstacle_skip_level_m[i] && wind_mps <= s.obstacle_skip_wind_mps[i] &&
+  if (s.obstacle_skip[i] && level >= s.obstacle_skip_level_m[i] && lookahead_m <= s.obstacle_skip_reach_m[i] &&
       (s.x_m[i] - s.obstacle_skip_at_m[i]).squaredNorm() < Model::kObstacleSkin_m * Model::kObstacleSkin_m)
     return true;
-  const double wind_cap = wind_mps + 10.0;
-  const double reach = m.obstacle_reach_m + m.sc.svv.lookahead_s * wind_cap + m.closing_reach_m[i] + Model::kObstacleSkin_m;
+  // Room for 10 m/s more wind before the bound is taken again.
+  const double reach_cap = lookahead_m + m.sc.svv.lookahead_s * 10.0;
+  const double reach = m.obstacle_reach_m + reach_cap + Model::kObstacleSkin_m;
   const double low = level - Model::kObstacleLevelSkin_m;
   if (m.obstacles.may_reach(s.x_m[i], low, reach)) {
     s.obstacle_skip[i] = 0;
@@ -181,7 +182,7 @@ bool hold_obstacles_off(const Model& m, State& s, int i, double wind_mps) {
   s.obstacle_skip[i] = 1;
   s.obstacle_skip_at_m[i] = s.x_m[i];
   s.obstacle_skip_level_m[i] = low;
-  s.obstacle_skip_wind_mps[i] = wind_cap;
+  s.obstacle_skip_reach_m[i] = reach_cap;
   return true;
 }
 
@@ -285,7 +286,7 @@ State initial_state(const Model& m) {
   s.obs_buf.resize(static_cast<std::size_t>(n) * m.obstacles.capacity());
   s.obstacle_skip.assign(n, 0);
   s.obstacle_skip_level_m.assign(n, 0.0);
-  s.obstacle_skip_wind_mps.assign(n, 0.0);
+  s.obstacle_skip_reach_m.assign(n, 0.0);
   s.obstacle_skip_at_m.assign(n, Vec2::Zero());
   s.obstacle_track.assign(n, ObstacleTrack{});
   s.last_seen_level_m.assign(n, kUnset);
@@ -403,10 +404,11 @@ void guide(const Model& m, State& s) {
     const double wind = s.wind_est_mps[i].norm();
     // Obstacles are looked for as far as the buffer plus the look-ahead's
     // drift in the wind believed in (and en route its own closing).
-    const double reach = m.obstacle_reach_m + sc.svv.lookahead_s * wind + (en_route ? m.closing_reach_m[i] : 0.0);
+    const double lookahead_m = sc.svv.lookahead_s * wind + (en_route ? m.closing_reach_m[i] : 0.0);
+    const double reach = m.obstacle_reach_m + lookahead_m;
     Obstacle* ob = s.obs_buf.data() + static_cast<std::size_t>(i) * m.obstacles.capacity();
     int n_obs = 0;
-    if (hold_obstacles_off(m, s, i, wind))
+    if (hold_obstacles_off(m, s, i, lookahead_m))
       s.obstacle_track[i].age = 0;
     else
       n_obs = m.obstacles.find(s.x_m[i], s.pos_m[i].z(), reach, ob, &s.obstacle_track[i]);

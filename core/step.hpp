@@ -116,10 +116,10 @@ struct State {
   std::vector<EscapeMemory> escape;  ///< per parafoil: Eq. 17's escape sides kept
   /// The summed search's hold-off per parafoil: whether a bound saw nothing,
   /// the point it looked from (it holds within Model::kObstacleSkin_m of
-  /// it), the lowest obstacle level it covered [m above h0], and the wind it
-  /// allowed for [m/s].
+  /// it), the lowest obstacle level it covered [m above h0], and the
+  /// look-ahead reach beyond the buffer it allowed for [m].
   std::vector<char> obstacle_skip;
-  std::vector<double> obstacle_skip_level_m, obstacle_skip_wind_mps;
+  std::vector<double> obstacle_skip_level_m, obstacle_skip_reach_m;
   std::vector<Vec2> obstacle_skip_at_m;
   std::vector<ObstacleTrack> obstacle_track;  ///< what each parafoil's summed search follows
   /// The obstacle level [m above h0] when each parafoil last had an obstacle
