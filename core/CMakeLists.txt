@@ -24,6 +24,7 @@ endforeach()
 add_library(pfmc_core
   terrain.cpp
   obstacle_field.cpp
+  route.cpp
   random.cpp
   svv.cpp
   formation.cpp

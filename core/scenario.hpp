@@ -144,6 +144,12 @@ struct SvvParams {
   /// commanded slope moves toward the shallowest by a, so a parafoil that
   /// meets terrain keeps the height it has.
   bool stretch_glide = true;
+  /// En route, the traction heads for the waypoints of a route round the
+  /// terrain the parafoil cannot clear at the height it will have there
+  /// (core/route.hpp), planned when the straight line to its goal does not
+  /// clear, keeping route_margin_m [m] from that terrain.
+  bool route = true;
+  double route_margin_m = 100.0;
 };
 
 /// One directed edge of the communication graph: `to` receives from `from`.

@@ -186,6 +186,58 @@ bool hold_obstacles_off(const Model& m, State& s, int i, double lookahead_m) {
   return true;
 }
 
+/// The traction en route with svv.route: toward the next waypoint of the
+/// parafoil's route round terrain while the straight line to its goal does
+/// not clear, else v_t unchanged. The route is planned at the first step en
+/// route; the line to the goal is checked again every kRouteCheckSteps.
+Vec2 route_traction_mps(const Model& m, State& s, int i, const Vec2& v_t, const Vec2& goal_m) {
+  constexpr int kRouteCheckSteps = 20;
+  constexpr double kCell_m = 40.0;
+  std::vector<Vec2>& route = s.route_m[i];
+  int& next = s.route_next[i];
+  if (next >= 0 && next >= static_cast<int>(route.size())) return v_t;  // done, or never needed
+  const TerrainParams& terrain = m.in.terrain;
+  const Vec2& x = s.x_m[i];
+  // What it clears: its level now, sinking at the planning glide, steeper
+  // over the ground by the forecast headwind along the way to the goal.
+  Clearance c;
+  c.level0_m = s.pos_m[i].z() - terrain.clearance_margin_m - terrain.base_m;
+  c.foot_m = terrain.obstacle_model == ObstacleModel::summed ? obstacle_foot_m(terrain) : 0.0;
+  c.ground_level_m = -terrain.clearance_margin_m;
+  const Vec2 to_goal = goal_m - x;
+  const double dist = to_goal.norm();
+  const double v_air = m.in.vehicles[i].trim_airspeed_mps * m.cos_plan;
+  const double head = dist > 0.0 ? std::max(0.0, -m.forecast_wind_mps.dot(to_goal / dist)) : 0.0;
+  c.drop_per_m = -m.tan_plan * v_air / std::max(v_air - head, 0.25 * v_air);
+  const double margin = m.sc.svv.route_margin_m;
+  if (next == State::kRouteUnplanned) {
+    next = 0;
+    if (segment_clear(terrain, nullptr, x, goal_m, c, 0.0, 0.5 * kCell_m, margin)) {
+      route.clear();
+      return v_t;
+    }
+    if (s.route_grid.top_m.empty()) {
+      std::vector<Vec2> points(m.aim_m.begin(), m.aim_m.end());
+      for (int q = 0; q < m.n; ++q) points.push_back(s.x_m[q]);
+      points.push_back(m.plan.loiter_centre_m);
+      s.route_grid = build_route_grid(terrain, points, kCell_m, margin);
+    }
+    route = plan_route(terrain, s.route_grid, x, goal_m, c);
+    if (route.empty()) return v_t;  // no way round that it clears: the fields alone
+  } else if (s.k % kRouteCheckSteps == 0) {
+    if (segment_clear(terrain, &s.route_grid, x, goal_m, c, 0.0, 0.5 * kCell_m, 0.0)) {
+      next = static_cast<int>(route.size());
+      return v_t;
+    }
+    while (next + 1 < static_cast<int>(route.size()) &&
+           segment_clear(terrain, &s.route_grid, x, route[next + 1], c, 0.0, 0.5 * kCell_m, 0.0))
+      ++next;
+  }
+  while (next < static_cast<int>(route.size()) && (route[next] - x).norm() < 1.5 * kCell_m) ++next;
+  if (next >= static_cast<int>(route.size())) return v_t;
+  return traction_mps(m.sc.svv, x, route[next]);
+}
+
 }  // namespace
 
 VehicleState State::vehicle(int i) const {
@@ -289,6 +341,8 @@ State initial_state(const Model& m) {
   s.obstacle_skip_reach_m.assign(n, 0.0);
   s.obstacle_skip_at_m.assign(n, Vec2::Zero());
   s.obstacle_track.assign(n, ObstacleTrack{});
+  s.route_m.assign(n, {});
+  s.route_next.assign(n, sc.svv.route ? State::kRouteUnplanned : 0);
   s.last_seen_level_m.assign(n, kUnset);
   s.field.resize(n);
   s.peak_active.resize(std::max(m.n_peaks, 1));
@@ -476,8 +530,12 @@ void guide(const Model& m, State& s) {
     // pattern the traction turns with the pattern, which the plan placed
     // clear of terrain (docs/model.md §4, §8).
     const bool en_route = s.leader_up && (ph == Phase::homing || ph == Phase::approach);
-    guide_one(i, phase_traction_mps(sc.svv, sc.energy, m.plan, ph, s.x_m[i], F.landing_offsets_m[i], m.aim_m[i]),
-              en_route);
+    Vec2 v_t = phase_traction_mps(sc.svv, sc.energy, m.plan, ph, s.x_m[i], F.landing_offsets_m[i], m.aim_m[i]);
+    if (en_route && sc.svv.route) {
+      const Vec2 goal = ph == Phase::approach ? Vec2(m.plan.loiter_centre_m + F.landing_offsets_m[i]) : m.aim_m[i];
+      v_t = route_traction_mps(m, s, i, v_t, goal);
+    }
+    guide_one(i, v_t, en_route);
   }
 
   // ---- the formation reference v_d from the leader's SVV resultant -------

@@ -24,6 +24,7 @@
 #include "core/formation.hpp"
 #include "core/lanes.hpp"
 #include "core/obstacle_field.hpp"
+#include "core/route.hpp"
 #include "core/simulate.hpp"
 #include "core/svv.hpp"
 #include "core/terrain.hpp"
@@ -122,6 +123,13 @@ struct State {
   std::vector<double> obstacle_skip_level_m, obstacle_skip_reach_m;
   std::vector<Vec2> obstacle_skip_at_m;
   std::vector<ObstacleTrack> obstacle_track;  ///< what each parafoil's summed search follows
+  /// Per parafoil, its route round terrain (svv.route) and the next waypoint:
+  /// kRouteUnplanned until it is first en route, the route's size once it is
+  /// done or none was needed. The grid is made when the first route is.
+  static constexpr int kRouteUnplanned = -1;
+  std::vector<std::vector<Vec2>> route_m;
+  std::vector<int> route_next;
+  RouteGrid route_grid;
   /// The obstacle level [m above h0] when each parafoil last had an obstacle
   /// within reach (NaN: never), for the record of a strike.
   std::vector<double> last_seen_level_m;

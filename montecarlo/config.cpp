@@ -242,7 +242,7 @@ Scenario parse_scenario(const json& j, const std::string& file) {
     const json& s = j["svv"];
     if (rd.object(s, "/svv", {"mode", "omega_mps", "alpha", "beta", "buffer_m", "epsilon", "min_distance_m",
                                   "lookahead_s", "sink_lookahead_s", "escape_side", "closing_lookahead_s",
-                                  "stretch_glide"})) {
+                                  "stretch_glide", "route", "route_margin_m"})) {
       sc.svv.mode = rd.named(s, "mode", "/svv", GuidanceMode::svv, kGuidanceModes);
       sc.svv.omega_mps = rd.number(s, "omega_mps", "/svv", sc.svv.omega_mps, kPositive);
       sc.svv.alpha = rd.number(s, "alpha", "/svv", sc.svv.alpha, {0.0, 1.0, true, false});
@@ -256,6 +256,8 @@ Scenario parse_scenario(const json& j, const std::string& file) {
       // Absent: the vehicle's own turn-away time (core/scenario.hpp).
       sc.svv.closing_lookahead_s = rd.number(s, "closing_lookahead_s", "/svv", sc.svv.closing_lookahead_s, {0.0, 120.0});
       sc.svv.stretch_glide = rd.boolean(s, "stretch_glide", "/svv", sc.svv.stretch_glide);
+      sc.svv.route = rd.boolean(s, "route", "/svv", sc.svv.route);
+      sc.svv.route_margin_m = rd.number(s, "route_margin_m", "/svv", sc.svv.route_margin_m, {0.0, 1000.0});
       if (sc.svv.alpha >= sc.svv.beta)
         rd.fail("/svv/alpha", "alpha < beta (the field weakens across the buffer)", fmt(sc.svv.alpha));
     }

@@ -1,6 +1,8 @@
 // Single-parafoil behaviour on small scenarios written inline: the glide
 // ratio, wind drift, the paper's local-minimum claim (Fig. 3) and run statuses.
 #include <cmath>
+#include <fstream>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -86,7 +88,8 @@ json local_minimum(const char* mode) {
               {"lookahead_s", 0.0},
               {"sink_lookahead_s", 0.0},
               {"closing_lookahead_s", 0.0},
-              {"stretch_glide", false}};
+              {"stretch_glide", false},
+              {"route", false}};
   return j;
 }
 }  // namespace
@@ -132,12 +135,13 @@ json peak_in_the_wind(double wind_toward_x_mps, double lookahead_s) {
     "energy": {"mode": "homing"}
   })");
   j["wind"] = {{"mean", {{"speed_mps", std::fabs(wind_toward_x_mps)}, {"toward_deg", wind_toward_x_mps < 0 ? 180.0 : 0.0}}}};
-  // The wind look-ahead alone: the sink and closing look-aheads and the glide
-  // stretch are off in both.
+  // The wind look-ahead alone: the sink and closing look-aheads, the glide
+  // stretch and the route are off in both.
   j["svv"] = {{"lookahead_s", lookahead_s},
               {"sink_lookahead_s", 0.0},
               {"closing_lookahead_s", 0.0},
-              {"stretch_glide", false}};
+              {"stretch_glide", false},
+              {"route", false}};
   return j;
 }
 
@@ -282,7 +286,7 @@ TEST(EscapeSide, AWallAcrossThePathIsFlownRoundWhenTheSideIsKept_Eq17) {
     for (double y : {-600.0, -300.0, 0.0, 300.0, 600.0})
       peaks.push_back({{"x_m", -1500.0}, {"y_m", y}, {"height_m", 1700.0}, {"xs_m", 180.0}, {"ys_m", 180.0}});
     j["terrain"] = {{"peaks", peaks}};
-    j["svv"] = {{"escape_side", side}};
+    j["svv"] = {{"escape_side", side}, {"route", false}};  // the fields alone
     return parse(j);
   };
   const pfmc::Scenario kept = wall("kept"), paper = wall("paper");
@@ -295,6 +299,46 @@ TEST(EscapeSide, AWallAcrossThePathIsFlownRoundWhenTheSideIsKept_Eq17) {
   for (const auto& p : rec.p) y_max = std::max(y_max, p.y()), y_min = std::min(y_min, p.y());
   EXPECT_GT(std::max(y_max, -y_min), 600.0) << "went round an end of the wall";
   EXPECT_EQ(b.status, pfmc::RunStatus::terrain_strike);
+}
+
+TEST(Route, AWallIsFlownRoundOnTheRouteEvenWithThePapersEscapeSide) {
+  // The wall above, with the paper's escape side (which alone strikes it):
+  // the route leads round an end before the wall's field acts, it lands, and
+  // never comes within the clearance margin of the ground.
+  json j = json::parse(R"({
+    "name": "wall", "dt_s": 0.1, "time_limit_s": 900, "target_m": [0, 0, 0],
+    "parafoils": [{"release_m": [-3000, 30, 1900], "heading_deg": 0}],
+    "energy": {"mode": "homing"}, "svv": {"escape_side": "paper"}
+  })");
+  json peaks = json::array();
+  for (double y : {-600.0, -300.0, 0.0, 300.0, 600.0})
+    peaks.push_back({{"x_m", -1500.0}, {"y_m", y}, {"height_m", 1700.0}, {"xs_m", 180.0}, {"ys_m", 180.0}});
+  j["terrain"] = {{"peaks", peaks}};
+  const pfmc::Scenario sc = parse(j);
+  Recorder rec;
+  const pfmc::RunResult r = pfmc::simulate(sc, pfmc::nominal_inputs(sc, 1), &rec);
+  EXPECT_EQ(r.status, pfmc::RunStatus::landed);
+  EXPECT_LT(r.landing_error_m[0], 20.0);
+  EXPECT_GT(r.min_terrain_clearance_m, sc.terrain.clearance_margin_m);
+  double y_max = 0.0;
+  for (const auto& p : rec.p) y_max = std::max(y_max, std::fabs(p.y()));
+  EXPECT_GT(y_max, 700.0) << "went round an end of the wall";
+}
+
+TEST(Route, NoRouteWhereTheWayIsClear) {
+  // The paper's scenario: every parafoil's straight line to its goal clears
+  // the terrain, so the route changes no bit of the run.
+  json j = json::parse(R"({"name": "x"})");
+  std::ifstream f(std::string(PFMC_SOURCE_DIR) + "/configs/paper.json");
+  j = json::parse(f);
+  const pfmc::Scenario with = parse(j);
+  j["svv"]["route"] = false;
+  const pfmc::Scenario without = parse(j);
+  Recorder a, b;
+  pfmc::simulate(with, pfmc::nominal_inputs(with, 1), &a);
+  pfmc::simulate(without, pfmc::nominal_inputs(without, 1), &b);
+  ASSERT_EQ(a.p.size(), b.p.size());
+  for (std::size_t k = 0; k < a.p.size(); ++k) ASSERT_EQ(a.p[k], b.p[k]) << "sample " << k;
 }
 
 TEST(RunStatus, ARunNotLandedByTheTimeLimitIsATimeout) {
