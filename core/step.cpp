@@ -342,6 +342,7 @@ State initial_state(const Model& m) {
   s.obstacle_skip_at_m.assign(n, Vec2::Zero());
   s.obstacle_track.assign(n, ObstacleTrack{});
   s.route_m.assign(n, {});
+  s.en_route.assign(n, 0);
   s.route_next.assign(n, sc.svv.route ? State::kRouteUnplanned : 0);
   s.last_seen_level_m.assign(n, kUnset);
   s.field.resize(n);
@@ -528,11 +529,16 @@ void guide(const Model& m, State& s) {
     // En route (homing or approach behind a flying leader) the traction
     // points at one goal and terrain stands in the way; in the landing
     // pattern the traction turns with the pattern, which the plan placed
-    // clear of terrain (docs/model.md §4, §8).
-    const bool en_route = s.leader_up && (ph == Phase::homing || ph == Phase::approach);
+    // clear of terrain (docs/model.md §4, §8). A follower still on its way
+    // round terrain when the leader starts to loiter stays en route until
+    // its way to the loiter is clear.
+    const bool on_its_way = s.leader_up && ph == Phase::loiter && i > 0 && s.route_next[i] >= 0 &&
+                            s.route_next[i] < static_cast<int>(s.route_m[i].size());
+    const bool en_route = (s.leader_up && (ph == Phase::homing || ph == Phase::approach)) || on_its_way;
+    s.en_route[i] = en_route;
     Vec2 v_t = phase_traction_mps(sc.svv, sc.energy, m.plan, ph, s.x_m[i], F.landing_offsets_m[i], m.aim_m[i]);
     if (en_route && sc.svv.route) {
-      const Vec2 goal = ph == Phase::approach ? Vec2(m.plan.loiter_centre_m + F.landing_offsets_m[i]) : m.aim_m[i];
+      const Vec2 goal = ph == Phase::homing ? m.aim_m[i] : Vec2(m.plan.loiter_centre_m + F.landing_offsets_m[i]);
       v_t = route_traction_mps(m, s, i, v_t, goal);
     }
     guide_one(i, v_t, en_route);
@@ -700,7 +706,6 @@ void control(const Model& m, State& s) {
     s.v_svv_mps[i] = dir_i * ground_speed_along(dir_i, m.in.vehicles[i].trim_airspeed_mps * m.cos_plan, s.wind_est_mps[i]);
   }
   const char* airborne = s.airborne.data();
-  const bool en_route = s.leader_up && (s.leader_phase == Phase::homing || s.leader_phase == Phase::approach);
   for (int i = 0; i < n; ++i) {
     if (!airborne[i]) continue;
     const Vec2& V_i = s.field_total_mps[i];
@@ -720,7 +725,7 @@ void control(const Model& m, State& s) {
       fi.v_svv_mps = v_svv;
       fi.repulsion_sum_m = s.rep_m[i];
       fi.avoidance_weight = a;
-      if (F.yield_to_terrain && en_route && s.field[i].v_p.squaredNorm() > 0.0)
+      if (F.yield_to_terrain && s.en_route[i] && s.field[i].v_p.squaredNorm() > 0.0)
         fi.terrain_away = s.field[i].v_p.normalized();
       // Only distances below separation_full_m matter to Eq. 18's priorities.
       fi.nearest_m = s.nearest_sq_m2[i] < m.sep_full_sq_m2 ? std::sqrt(s.nearest_sq_m2[i]) : F.separation_full_m;
@@ -729,7 +734,6 @@ void control(const Model& m, State& s) {
       s.u_mps2[i] = velocity_term_mps2(F.lambda_s, 0.0, s.v_mps[i], Vec2::Zero(), v_svv, Vec2::Zero()) + u_obs;
     }
   }
-  const bool stretch = sc.svv.stretch_glide && en_route;
   for (int i = 0; i < n; ++i) {
     if (!airborne[i]) continue;
     // Vertical channel: each parafoil's own glide slope to its own aim.
@@ -747,7 +751,7 @@ void control(const Model& m, State& s) {
     }
     // En route, terrain ahead asks for height more than for the plan's
     // slope: the loiter burns what is left over.
-    if (stretch) {
+    if (sc.svv.stretch_glide && s.en_route[i]) {
       const double shallow = column(m.veh_consts, m.np, 3)[i];
       if (shallow > s.tan_gamma_cmd[i]) s.tan_gamma_cmd[i] += s.avoid_w[i] * (shallow - s.tan_gamma_cmd[i]);
     }

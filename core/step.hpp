@@ -128,6 +128,7 @@ struct State {
   /// done or none was needed. The grid is made when the first route is.
   static constexpr int kRouteUnplanned = -1;
   std::vector<std::vector<Vec2>> route_m;
+  std::vector<char> en_route;  ///< per parafoil, this step: homing or approach behind a flying leader, or still on its route
   std::vector<int> route_next;
   RouteGrid route_grid;
   /// The obstacle level [m above h0] when each parafoil last had an obstacle
