@@ -1,6 +1,7 @@
 // The scenario library (configs/) as behaviour: the paper's claim that the
 // SVV method escapes a peak straight ahead where plain APF does not, as a
-// paired comparison over dispersed runs with common random numbers.
+// paired comparison over dispersed runs with common random numbers; and the
+// library's aim, 1000 runs of each scenario's mild and strong cases.
 #include <gtest/gtest.h>
 
 #include <cstdint>
@@ -68,20 +69,26 @@ Outcome outcome(const pfmc::Campaign& c, const std::string& name, int runs) {
 
 }  // namespace
 
-TEST(Library, TheScenariosThatMeetTheLibrarysAimKeepMeetingIt) {
-  // The library's aim (docs/campaign.md §6): at most 0.5 % of 1000 mild-gust
-  // runs and 2 % of strong-gust runs with a terrain strike, and no collision.
-  // Met today by peak_ahead (both levels) and peaks_on_path (strong); the
-  // others are reported there, not pinned here, until they meet it.
-  const std::string dir = std::string(PFMC_SOURCE_DIR) + "/configs/";
-  const pfmc::Campaign ahead = pfmc::load_campaign(dir + "campaign_peak_ahead.json");
-  const pfmc::Campaign path = pfmc::load_campaign(dir + "campaign_peaks_on_path.json");
-  const Outcome a = outcome(ahead, "svv", 1000), b = outcome(ahead, "svv_strong", 1000),
-                c = outcome(path, "strong", 1000);
-  std::cout << "peak_ahead svv " << a.strikes << ", svv_strong " << b.strikes << ", peaks_on_path strong " << c.strikes
-            << " strike runs of 1000\n";
-  EXPECT_LE(a.strikes, 5);
-  EXPECT_LE(b.strikes, 20);
-  EXPECT_LE(c.strikes, 20);
-  EXPECT_EQ(a.collisions + b.collisions + c.collisions, 0);
+namespace {
+
+/// The library's aim (docs/campaign.md §6) over 1000 runs of a campaign's two
+/// cases: at most 0.5 % of mild-gust runs and 2 % of strong-gust runs with a
+/// terrain strike, and no collision.
+void expect_library_aim(const std::string& campaign, const std::string& mild, const std::string& strong) {
+  const pfmc::Campaign c = pfmc::load_campaign(std::string(PFMC_SOURCE_DIR) + "/configs/" + campaign);
+  const Outcome a = outcome(c, mild, 1000), b = outcome(c, strong, 1000);
+  std::cout << campaign << ": " << mild << " " << a.strikes << ", " << strong << " " << b.strikes
+            << " strike runs of 1000; collision runs " << a.collisions << " / " << b.collisions << "\n";
+  EXPECT_LE(a.strikes, 5) << mild;
+  EXPECT_LE(b.strikes, 20) << strong;
+  EXPECT_EQ(a.collisions, 0) << mild;
+  EXPECT_EQ(b.collisions, 0) << strong;
 }
+
+}  // namespace
+
+TEST(Library, PeakAheadMeetsTheAim) { expect_library_aim("campaign_peak_ahead.json", "svv", "svv_strong"); }
+TEST(Library, PeaksOnPathMeetTheAim) { expect_library_aim("campaign_peaks_on_path.json", "mild", "strong"); }
+TEST(Library, WallWithAGapMeetsTheAim) { expect_library_aim("campaign_wall_gap.json", "mild", "strong"); }
+TEST(Library, RidgeMeetsTheAim) { expect_library_aim("campaign_ridge.json", "mild", "strong"); }
+TEST(Library, TerrainFamilyMeetsTheAim) { expect_library_aim("campaign_terrain_family.json", "mild", "strong"); }
