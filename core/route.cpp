@@ -95,13 +95,18 @@ std::vector<Vec2> plan_route(const TerrainParams& terrain, const RouteGrid& g, c
   using Item = std::pair<double, int>;
   std::priority_queue<Item, std::vector<Item>, std::greater<Item>> open;
   const int start = sj * g.nx + si, goal = gj * g.nx + gi;
+  // A*: the straight distance to the goal never overestimates what is left
+  // and is consistent, so a cell leaves the queue at its shortest distance,
+  // as Dijkstra's would, having searched only toward the goal.
+  auto to_go = [&](int at) { return g.cell_m * std::hypot(at % g.nx - gi, at / g.nx - gj); };
   dist[start] = 0.0;
-  open.push({0.0, start});
+  open.push({to_go(start), start});
   const double diag = std::sqrt(2.0) * g.cell_m;
   while (!open.empty()) {
-    const auto [d, at] = open.top();
+    const auto [f, at] = open.top();
     open.pop();
-    if (d > dist[at]) continue;
+    const double d = dist[at];
+    if (f > d + to_go(at) + 1e-9) continue;  // a stale entry
     if (at == goal) break;
     const int i = at % g.nx, j = at / g.nx;
     for (int dj = -1; dj <= 1; ++dj)
@@ -116,7 +121,7 @@ std::vector<Vec2> plan_route(const TerrainParams& terrain, const RouteGrid& g, c
         if (nd >= dist[to] || (to != goal && !c.clears(g.top_m[to], nd))) continue;
         dist[to] = nd;
         from[to] = at;
-        open.push({nd, to});
+        open.push({nd + to_go(to), to});
       }
   }
   if (from[goal] < 0) return {};

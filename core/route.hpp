@@ -52,8 +52,8 @@ bool segment_clear(const TerrainParams& terrain, const RouteGrid* grid, const Ve
                    const Clearance& c, double d0_m, double step_m, double margin_m);
 
 /// The shortest way on the grid from start to goal through cells the
-/// parafoil clears when it gets there (8-neighbour Dijkstra; a cell reached
-/// later is lower, so the first arrival is the one that matters), shortened
+/// parafoil clears when it gets there (8-neighbour A*; a cell reached later
+/// is lower, so the first arrival is the one that matters), shortened
 /// to the waypoints between which the straight line clears. Empty when no
 /// way is found. The last waypoint is the goal.
 std::vector<Vec2> plan_route(const TerrainParams& terrain, const RouteGrid& grid, const Vec2& start_m,
