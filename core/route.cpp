@@ -27,6 +27,10 @@ RouteGrid build_route_grid(const TerrainParams& terrain, const std::vector<Vec2>
   };
   for (const Vec2& p : points_m) take(p.x(), p.y(), 0.0);
   for (const Peak& pk : terrain.peaks) take(pk.x_m, pk.y_m, 3.0 * std::max(pk.xs_m, pk.ys_m));
+  // Releases far from the terrain would make the grid huge: a million cells
+  // at most (a 40 km square at 40 m), coarser beyond.
+  const double span = std::max(hi_x - lo_x, hi_y - lo_y) + 2.0 * (margin_m + 4.0 * cell_m);
+  cell_m = std::max(cell_m, span / 1000.0);
   const double pad = margin_m + 4.0 * cell_m;
   RouteGrid g;
   g.cell_m = cell_m;

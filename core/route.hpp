@@ -25,7 +25,8 @@ struct RouteGrid {
 };
 
 /// The grid over the box round `points_m` and every peak within three scales,
-/// with margin_m more on each side.
+/// with margin_m more on each side; cells of cell_m, or coarser where that
+/// would make more than 1000 a side.
 RouteGrid build_route_grid(const TerrainParams& terrain, const std::vector<Vec2>& points_m, double cell_m,
                            double margin_m);
 

@@ -225,15 +225,15 @@ Vec2 route_traction_mps(const Model& m, State& s, int i, const Vec2& v_t, const 
     route = plan_route(terrain, s.route_grid, x, goal_m, c);
     if (route.empty()) return v_t;  // no way round that it clears: the fields alone
   } else if (s.k % kRouteCheckSteps == 0) {
-    if (segment_clear(terrain, &s.route_grid, x, goal_m, c, 0.0, 0.5 * kCell_m, 0.0)) {
+    if (segment_clear(terrain, &s.route_grid, x, goal_m, c, 0.0, 0.5 * s.route_grid.cell_m, 0.0)) {
       next = static_cast<int>(route.size());
       return v_t;
     }
     while (next + 1 < static_cast<int>(route.size()) &&
-           segment_clear(terrain, &s.route_grid, x, route[next + 1], c, 0.0, 0.5 * kCell_m, 0.0))
+           segment_clear(terrain, &s.route_grid, x, route[next + 1], c, 0.0, 0.5 * s.route_grid.cell_m, 0.0))
       ++next;
   }
-  while (next < static_cast<int>(route.size()) && (route[next] - x).norm() < 1.5 * kCell_m) ++next;
+  while (next < static_cast<int>(route.size()) && (route[next] - x).norm() < 1.5 * s.route_grid.cell_m) ++next;
   if (next >= static_cast<int>(route.size())) return v_t;
   return traction_mps(m.sc.svv, x, route[next]);
 }

@@ -122,3 +122,23 @@ TEST(Route, TheGridHoldsTheHighestGroundWithinTheMargin) {
   EXPECT_GE(far, h(300.0) - 1e-9);
   EXPECT_LE(far, h(240.0) + 1e-9);
 }
+
+TEST(Route, AFarReleaseGetsACoarserGridNotAHugeOne) {
+  // 60 km from the target at 40 m would be 1500 cells a side: the cells grow
+  // so that the longer side has about 1000, and the route still goes round.
+  const pfmc::TerrainParams t = wall({-600.0, -300.0, 0.0, 300.0, 600.0});
+  const Vec2 start(-60000.0, 30.0), goal(0.0, 0.0);
+  const pfmc::RouteGrid g = pfmc::build_route_grid(t, {start, goal}, 40.0, 100.0);
+  EXPECT_GT(g.cell_m, 40.0);
+  EXPECT_LE(g.nx, 1010);
+  EXPECT_LE(static_cast<long>(g.nx) * g.ny, 1010L * 1010L);
+  pfmc::Clearance c;  // high enough to get there, not to cross the wall at the end
+  c.level0_m = 1000.0 + 60000.0 / 30.0;
+  c.drop_per_m = 1.0 / 30.0;
+  c.foot_m = 20.0;
+  const std::vector<Vec2> route = pfmc::plan_route(t, g, start, goal, c);
+  ASSERT_FALSE(route.empty());
+  double y_far = 0.0;
+  for (const Vec2& w : route) y_far = std::max(y_far, std::fabs(w.y()));
+  EXPECT_GT(y_far, 700.0);
+}
