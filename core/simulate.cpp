@@ -134,8 +134,10 @@ RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observ
     guide(m, s);
     separate(m, s);
     control(m, s);
-    if (observer) observe(m, s, *observer, false);
     actuate(m, s);
+    // Every column of a row at one instant: the position at t, and the air
+    // velocity and wind that carry it from t to t + Δt (Eq. 1).
+    if (observer) observe(m, s, *observer, false);
     integrate(m, s);
     events(m, s);
     if (observer) observe(m, s, *observer, true);

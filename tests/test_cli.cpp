@@ -4,6 +4,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <functional>
 #include <map>
@@ -12,6 +14,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -121,6 +124,59 @@ TEST(CliValidate, MissingFileAndBrokenJsonExitTwo) {
   EXPECT_EQ(syntax.code, 2);
   EXPECT_NE(syntax.err.find("broken.json"), std::string::npos);
   EXPECT_NE(syntax.err.find("valid JSON"), std::string::npos) << syntax.err;
+}
+
+TEST(CliSimulate, EveryRowOfTheTrajectoryIsOneInstant_Eq1) {
+  // Eq. 1 read back from the file: from a row's position, heading, flight-path
+  // angle, airspeed and wind, one step of ẋ = V cos γ cos ψ + w_x,
+  // ẏ = V cos γ sin ψ + w_y, ż = V sin γ gives the next row's position. In
+  // strong Dryden gusts the wind changes by metres per second from step to
+  // step, so a row that paired one step's state with another's wind misses
+  // by that much; the file's rounding (1 mm, 0.001°, 1 mm/s) allows 0.05 m/s.
+  const fs::path d = scratch();
+  std::ifstream f(kPaper);
+  json j = json::parse(f);
+  j["wind"]["gusts"] = {{"model", "dryden"}, {"level", "strong"}, {"field", "independent"}};
+  j["wind"]["mean"] = {{"speed_mps", 4.0}, {"toward_deg", 30.0}};
+  const fs::path sc = write(d, "dryden.json", j.dump());
+  const Result r = run("simulate " + sc.string() + " --seed 5 --out " + (d / "out").string(), d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::istringstream csv(slurp(d / "out/trajectory.csv"));
+  std::string line;
+  std::getline(csv, line);  // header
+  struct Row {
+    double t, x, y, z, psi, gamma, v, wx, wy;
+    bool landed;
+  };
+  std::map<int, std::vector<Row>> rows;
+  while (std::getline(csv, line)) {
+    std::vector<std::string> c;
+    std::stringstream ls(line);
+    for (std::string cell; std::getline(ls, cell, ',');) c.push_back(cell);
+    ASSERT_EQ(c.size(), 20u) << line;
+    const double deg = 3.14159265358979324 / 180.0;
+    rows[std::stoi(c[1])].push_back({std::stod(c[0]), std::stod(c[2]), std::stod(c[3]), std::stod(c[4]),
+                                     std::stod(c[6]) * deg, std::stod(c[7]) * deg, std::stod(c[8]), std::stod(c[10]),
+                                     std::stod(c[11]), c[19] == "landed"});
+  }
+  ASSERT_EQ(rows.size(), 6u);
+  double worst = 0.0;
+  int pairs = 0;
+  for (const auto& [i, rs] : rows)
+    for (std::size_t k = 0; k + 1 < rs.size(); ++k) {
+      const Row &a = rs[k], &b = rs[k + 1];
+      if (b.landed) continue;  // the touchdown row is interpolated within the step
+      const double dt = b.t - a.t;
+      ASSERT_NEAR(dt, 0.1, 1e-9);
+      const double vx = a.v * std::cos(a.gamma) * std::cos(a.psi) + a.wx;
+      const double vy = a.v * std::cos(a.gamma) * std::sin(a.psi) + a.wy;
+      const double vz = a.v * std::sin(a.gamma);
+      worst = std::max({worst, std::fabs((b.x - a.x) / dt - vx), std::fabs((b.y - a.y) / dt - vy),
+                        std::fabs((b.z - a.z) / dt - vz)});
+      ++pairs;
+    }
+  EXPECT_GT(pairs, 10000);
+  EXPECT_LT(worst, 0.05) << "m/s, the largest miss of Eq. 1 over " << pairs << " steps";
 }
 
 TEST(CliSimulate, WritesTrajectoryAndSummaryWithTheContractColumnsAndKeys) {
