@@ -32,6 +32,9 @@ EnergyPlan plan_energy_with_final(const EnergyParams& e, const VehicleParams& le
   const double gamma = std::atan(1.0 / e.planning_glide_ratio);
   const double v_h = leader.trim_airspeed_mps * std::cos(gamma);
   const double v_z = leader.trim_airspeed_mps * std::sin(gamma);
+  p.wind_mps = mean_wind_mps;
+  p.v_h_mps = v_h;
+  p.v_z_mps = v_z;
   const double headwind = -mean_wind_mps.dot(final_dir);  // the wind component against the final heading
   p.final_length_m = std::max(20.0, (v_h - headwind) * e.final_gate_height_m / v_z);
   p.ftp_m = aim_m - p.final_dir * p.final_length_m;
@@ -138,6 +141,61 @@ double plan_distance_to_go_m(const EnergyPlan& plan, Phase ph, const Vec2& p_m, 
   }
 }
 
+namespace {
+/// Ground speed along the unit course u at horizontal airspeed v_h in wind w,
+/// crabbing to hold the course [m/s] (0.1 at the least).
+double ground_speed_on_course(const Vec2& u, double v_h, const Vec2& w) {
+  const double along = w.dot(u), across = w.x() * u.y() - w.y() * u.x();
+  const double a2 = v_h * v_h - across * across;
+  return std::max(0.1, along + (a2 > 0.0 ? std::sqrt(a2) : 0.0));
+}
+}  // namespace
+
+double plan_time_to_go_s(const EnergyPlan& plan, Phase ph, const Vec2& p_m, bool counterclockwise) {
+  const double v_h = plan.v_h_mps;
+  const Vec2& w = plan.wind_mps;
+  const double t_final = plan.final_length_m / ground_speed_on_course(plan.final_dir, v_h, w);
+  // The rest of the half turn from the radial angle a0 still to turn a:
+  // eight pieces, each at the ground speed of its mid-course.
+  auto turn_time = [&](const Vec2& radial, double a) {
+    if (!(a > 0.0)) return 0.0;
+    const double sense = counterclockwise ? 1.0 : -1.0;
+    double t = 0.0;
+    for (int k = 0; k < 8; ++k) {
+      const double ang = sense * (k + 0.5) * a / 8.0;
+      const Vec2 r(std::cos(ang) * radial.x() - std::sin(ang) * radial.y(),
+                   std::sin(ang) * radial.x() + std::cos(ang) * radial.y());
+      const Vec2 course = counterclockwise ? Vec2(-r.y(), r.x()) : Vec2(r.y(), -r.x());
+      t += (a / 8.0) * plan.turn_radius_m / ground_speed_on_course(course, v_h, w);
+    }
+    return t;
+  };
+  switch (ph) {
+    case Phase::downwind: {
+      const Vec2 leg = plan.turn_entry_m - p_m;
+      const double d = leg.norm();
+      const double t_leg = d > 1e-9 ? d / ground_speed_on_course(leg / d, v_h, w) : 0.0;
+      return t_leg + turn_time(plan.turn_side, kPlanPi) + t_final;
+    }
+    case Phase::final_turn: {
+      const Vec2 r = p_m - plan.turn_centre_m;
+      const Vec2 end = -plan.turn_side;
+      double a = std::atan2(r.x() * end.y() - r.y() * end.x(), r.dot(end));
+      if (!counterclockwise) a = -a;
+      if (a < 0.0) a += 2.0 * kPlanPi;
+      if (a > 1.5 * kPlanPi) a = 0.0;  // just past the FTP
+      const double rn = r.norm();
+      return turn_time(rn > 1e-9 ? Vec2(r / rn) : Vec2(plan.turn_side), a) + t_final;
+    }
+    case Phase::final_leg: {
+      const Vec2 leg = plan.aim_m - p_m;
+      const double d = leg.norm();
+      return d > 1e-9 ? d / ground_speed_on_course(leg / d, v_h, w) : 0.0;
+    }
+    default: return 0.0;
+  }
+}
+
 Phase first_leader_phase(const EnergyParams& e) {
   return e.mode == EnergyMode::homing ? Phase::homing : Phase::approach;
 }
@@ -149,8 +207,11 @@ Phase next_leader_phase(const EnergyParams& e, const EnergyPlan& plan, Phase pha
   if (phase == Phase::approach || phase == Phase::loiter) {
     const double loiter_reach_m = e.loiter_radius_m + 50.0;
     if ((x_m - plan.loiter_centre_m).squaredNorm() < loiter_reach_m * loiter_reach_m) phase = Phase::loiter;
-    const double s_path = plan_distance_to_go_m(plan, Phase::downwind, x_m, ccw);
-    if (height_above_aim_m <= s_path / e.planning_glide_ratio) phase = Phase::downwind;
+    // Leave when the height left is what the pattern needs over the ground:
+    // its time to go at the planning glide's sink rate.
+    const double needed_m = e.ground_glide ? plan.v_z_mps * plan_time_to_go_s(plan, Phase::downwind, x_m, ccw)
+                                           : plan_distance_to_go_m(plan, Phase::downwind, x_m, ccw) / e.planning_glide_ratio;
+    if (height_above_aim_m <= needed_m) phase = Phase::downwind;
   }
   if (phase == Phase::downwind) {
     const Vec2 rel = x_m - plan.turn_entry_m;
@@ -187,9 +248,13 @@ double leader_distance_to_go_m(const EnergyParams& e, const EnergyPlan& plan, Ph
     case Phase::loiter:
       return std::max(height_above_aim_m, 0.0) * e.planning_glide_ratio * ground_speed_mps /
              std::max(horizontal_airspeed_mps, 0.1);
+    // In the pattern, the time to go at each leg's own ground speed, as the
+    // distance flown in that time at the ground speed of now.
     case Phase::downwind:
     case Phase::final_turn:
-    case Phase::final_leg: return plan_distance_to_go_m(plan, phase, x_m, e.loiter_counterclockwise);
+    case Phase::final_leg:
+      return e.ground_glide ? ground_speed_mps * plan_time_to_go_s(plan, phase, x_m, e.loiter_counterclockwise)
+                            : plan_distance_to_go_m(plan, phase, x_m, e.loiter_counterclockwise);
     default: return (x_m - aim_m).norm();
   }
 }

@@ -29,7 +29,17 @@ struct EnergyPlan {
   double turn_radius_m = 0.0;
   /// Unit vector from the turn centre to the entry point.
   Vec2 turn_side = Vec2::Zero();
+  /// What the plan was made for: the wind (zero below calm_wind_mps) and the
+  /// planning glide's horizontal and vertical air speeds at trim [m/s].
+  Vec2 wind_mps = Vec2::Zero();
+  double v_h_mps = 0.0, v_z_mps = 0.0;
 };
+
+/// Time still to fly from p along the plan in phase `ph` (downwind,
+/// final_turn or final_leg; 0 for others) [s]: each leg at the ground speed
+/// the plan's wind gives its course at the planning glide's horizontal
+/// airspeed, holding the track.
+double plan_time_to_go_s(const EnergyPlan& plan, Phase ph, const Vec2& p_m, bool counterclockwise);
 
 /// The plan with a given final heading f̂ (unit); the final length uses the
 /// wind component against it.

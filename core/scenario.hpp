@@ -193,6 +193,11 @@ struct EnergyParams {
   double loiter_upwind_m = 350.0;           ///< loiter centre distance upwind of the aim
   bool loiter_counterclockwise = true;
   double final_heading_rad = 0.785398;      ///< heading flown on final when the wind is calm
+  /// The pattern measures its glide over the ground: the loiter exit and the
+  /// pattern's glide slope from each leg's ground speed in the plan's wind,
+  /// and the top airspeed into a headwind when short (false: the path at the
+  /// planning glide through the air, as before).
+  bool ground_glide = true;
   double calm_wind_mps = 0.5;               ///< below this the final heading above is used
   double final_turn_radius_m = 60.0;        ///< radius of the half-circle final turn onto the final heading
   double light_wind_mps = 2.0;              ///< below this the final may be flown on any heading clear of terrain

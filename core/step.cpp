@@ -271,6 +271,7 @@ Model compile_model(const Scenario& sc, const RunInputs& in, lanes::Isa isa, Pai
   m.h0_m = in.terrain.base_m;
   m.n_peaks = static_cast<int>(in.terrain.peaks.size());
   m.obstacle_reach_m = sc.svv.buffer_m;
+  m.cos_shallow_lead = 1.0 / std::sqrt(1.0 + 1.0 / (in.vehicles[0].shallow_glide_ratio * in.vehicles[0].shallow_glide_ratio));
   m.closing_lookahead_s.assign(m.n, 0.0);
   m.closing_reach_m.assign(m.n, 0.0);
   for (int i = 0; i < m.n; ++i) {
@@ -568,7 +569,14 @@ void guide(const Model& m, State& s) {
       s.v_d_dir = Vec2(m.cos_ref_step * d.x() - sn * d.y(), sn * d.x() + m.cos_ref_step * d.y()).normalized();
     }
   }
-  s.v_d_mps = s.v_d_dir * ground_speed_along(s.v_d_dir, m.in.vehicles[0].trim_airspeed_mps * m.cos_plan, s.wind_est_mps[0]);
+  // In the pattern, a leader that was short at its shallowest glide on the
+  // step before flies into a headwind at its top airspeed: γ does not depend
+  // on V, so the glide over the ground, (V cos γ − w)/(V sin γ), grows with V.
+  double v_ref = m.in.vehicles[0].trim_airspeed_mps * m.cos_plan;
+  if (sc.energy.ground_glide && s.leader_short && s.v_d_dir.dot(s.wind_est_mps[0]) < 0.0 &&
+      (s.leader_phase == Phase::downwind || s.leader_phase == Phase::final_turn || s.leader_phase == Phase::final_leg))
+    v_ref = m.in.vehicles[0].max_airspeed_mps * m.cos_shallow_lead;
+  s.v_d_mps = s.v_d_dir * ground_speed_along(s.v_d_dir, v_ref, s.wind_est_mps[0]);
   if (s.have_v_d_prev) s.v_d_dot_mps2 = saturate((s.v_d_mps - s.v_d_prev_mps) / m.dt_s, F.max_ref_accel_mps2);
   s.v_d_prev_mps = s.v_d_mps;
   s.have_v_d_prev = true;
@@ -751,6 +759,7 @@ void control(const Model& m, State& s) {
     }
     // En route, terrain ahead asks for height more than for the plan's
     // slope: the loiter burns what is left over.
+    if (i == 0) s.leader_short = s.tan_gamma_cmd[0] > column(m.veh_consts, m.np, 3)[0];
     if (sc.svv.stretch_glide && s.en_route[i]) {
       const double shallow = column(m.veh_consts, m.np, 3)[i];
       if (shallow > s.tan_gamma_cmd[i]) s.tan_gamma_cmd[i] += s.avoid_w[i] * (shallow - s.tan_gamma_cmd[i]);

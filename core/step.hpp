@@ -65,6 +65,7 @@ struct Model {
   static constexpr double kObstacleSkin_m = 150.0, kObstacleLevelSkin_m = 60.0;
   double tan_plan = 0.0;           ///< tan of the planning glide (negative)
   double cos_plan = 1.0;
+  double cos_shallow_lead = 1.0;   ///< cos of the leader's shallowest glide
   std::vector<Vec2> aim_m;         ///< each parafoil's aim point: target + landing offset
   double aim_z_m = 0.0;
   Vec2 forecast_wind_mps = Vec2::Zero();
@@ -101,6 +102,8 @@ struct State {
   // ---- guidance memory --------------------------------------------------
   Phase leader_phase = Phase::homing;
   Vec2 v_d_prev_mps = Vec2::Zero();
+  /// The leader's glide command of the step before asked for a slope shallower than it can fly.
+  bool leader_short = false;
   Vec2 v_d_dir = Vec2(1.0, 0.0);  ///< unit direction of v_d
   bool have_v_d_prev = false;
 

@@ -344,13 +344,15 @@ Scenario parse_scenario(const json& j, const std::string& file) {
   if (j.contains("energy")) {
     const json& e = j["energy"];
     if (rd.object(e, "/energy", {"mode", "planning_glide_ratio", "final_gate_height_m", "loiter_radius_m", "loiter_upwind_m",
-                                 "loiter_counterclockwise", "final_heading_deg", "calm_wind_mps", "final_turn_radius_m", "light_wind_mps", "final_heading_tolerance_deg"})) {
+                                 "loiter_counterclockwise", "final_heading_deg", "calm_wind_mps", "final_turn_radius_m", "light_wind_mps", "final_heading_tolerance_deg",
+                                 "ground_glide"})) {
       sc.energy.mode = rd.named(e, "mode", "/energy", EnergyMode::loiter_final, kEnergyModes);
       sc.energy.planning_glide_ratio = rd.number(e, "planning_glide_ratio", "/energy", sc.energy.planning_glide_ratio, kPositive);
       sc.energy.final_gate_height_m = rd.number(e, "final_gate_height_m", "/energy", sc.energy.final_gate_height_m, kPositive);
       sc.energy.loiter_radius_m = rd.number(e, "loiter_radius_m", "/energy", sc.energy.loiter_radius_m, kPositive);
       sc.energy.loiter_upwind_m = rd.number(e, "loiter_upwind_m", "/energy", sc.energy.loiter_upwind_m, kNonNegative);
       sc.energy.loiter_counterclockwise = rd.boolean(e, "loiter_counterclockwise", "/energy", sc.energy.loiter_counterclockwise);
+      sc.energy.ground_glide = rd.boolean(e, "ground_glide", "/energy", sc.energy.ground_glide);
       sc.energy.final_heading_rad = rd.number(e, "final_heading_deg", "/energy", sc.energy.final_heading_rad / kDeg, {-360, 360}) * kDeg;
       sc.energy.calm_wind_mps = rd.number(e, "calm_wind_mps", "/energy", sc.energy.calm_wind_mps, kNonNegative);
       sc.energy.final_turn_radius_m = rd.number(e, "final_turn_radius_m", "/energy", sc.energy.final_turn_radius_m, kPositive);

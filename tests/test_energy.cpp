@@ -138,3 +138,34 @@ TEST(Energy, HeadwindGivesShallowerGlideSlope_Sec7) {
   // sink V_a,h·|tan γ| = 11·0.21818182 = 2.4 m/s loses 2.4·125 = 300 m = h.
   EXPECT_NEAR(11.0 * std::tan(-head) * (1000.0 / 8.0), 300.0, 1e-9);
 }
+
+TEST(Energy, TimeToGoFliesEachLegAtItsOwnGroundSpeed_Sec7) {
+  // Wind 3 m/s from the final's heading (a headwind on final, a tailwind
+  // downwind), V_h = 10.924397729551258 m/s as above.
+  const EnergyParams e = energy();
+  VehicleParams leader;
+  leader.trim_airspeed_mps = 12.0;
+  const Vec2 aim(0.0, 0.0);
+  const pfmc::EnergyPlan p = pfmc::plan_energy(e, leader, aim, Vec2(-2.4, 1.8));
+  const double v_h = 10.924397729551258;
+  ASSERT_NEAR(p.v_h_mps, v_h, 1e-12);
+  const double t_final = p.final_length_m / (v_h - 3.0);
+  // On final, straight into the wind: the distance left at V_h − W.
+  const Vec2 half_way = aim - p.final_dir * (0.5 * p.final_length_m);
+  EXPECT_NEAR(pfmc::plan_time_to_go_s(p, pfmc::Phase::final_leg, half_way, true), 0.5 * t_final, 1e-9);
+  // Downwind, 400 m before the turn entry on the leg parallel to final: that
+  // leg at V_h + W, the half turn between, and the final.
+  const Vec2 downwind = p.turn_entry_m + p.final_dir * 400.0;
+  const double t_dw = pfmc::plan_time_to_go_s(p, pfmc::Phase::downwind, downwind, true);
+  const double t_turn = t_dw - 400.0 / (v_h + 3.0) - t_final;
+  // The half turn: from tailwind to headwind through crosswind, so between
+  // πR at V_h + W and πR at V_h − W, and longer than in calm air.
+  const double arc = pfmc::kPi * p.turn_radius_m;
+  EXPECT_GT(t_turn, arc / v_h);
+  EXPECT_LT(t_turn, arc / (v_h - 3.0));
+  // Calm air: every leg at V_h.
+  const pfmc::EnergyPlan calm = pfmc::plan_energy(e, leader, aim, Vec2::Zero());
+  const Vec2 d0 = calm.turn_entry_m + calm.final_dir * 400.0;
+  EXPECT_NEAR(pfmc::plan_time_to_go_s(calm, pfmc::Phase::downwind, d0, true),
+              (400.0 + pfmc::kPi * calm.turn_radius_m + calm.final_length_m) / v_h, 1e-9);
+}

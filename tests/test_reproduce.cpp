@@ -82,7 +82,9 @@ TEST(PaperReport, EveryRunThatDidNotLandReproducesBitForBit) {
     expect_reproduced(rec);
     ++checked;
   }
-  EXPECT_GE(checked, 20);  // 34 in the committed report
+  // 18 in the committed report since the pattern measures its glide over the
+  // ground (37 before): enough strikes to take those branches in both cases.
+  EXPECT_GE(checked, 15);
 }
 
 TEST(PaperReport, RunsOnTheInstructionSetAskedFor) {

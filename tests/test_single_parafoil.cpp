@@ -341,6 +341,24 @@ TEST(Route, NoRouteWhereTheWayIsClear) {
   for (std::size_t k = 0; k < a.p.size(); ++k) ASSERT_EQ(a.p[k], b.p[k]) << "sample " << k;
 }
 
+TEST(LandingInWind, TheLeaderLandsWithin5mInASteadyKnownWindFromAnyDirection_Sec7) {
+  // configs/open_ground.json (the paper's formation over flat ground), no
+  // gusts, the wind known exactly: 0–5 m/s from eight directions.
+  std::ifstream f(std::string(PFMC_SOURCE_DIR) + "/configs/open_ground.json");
+  json j = json::parse(f);
+  double worst = 0.0;
+  for (double w : {0.0, 1.0, 2.0, 3.0, 4.0, 5.0})
+    for (int k = 0; k < 8; ++k) {
+      j["wind"]["mean"] = {{"speed_mps", w}, {"toward_deg", 45.0 * k}};
+      const pfmc::Scenario sc = parse(j);
+      const pfmc::RunResult r = pfmc::simulate(sc, pfmc::nominal_inputs(sc, 1));
+      ASSERT_EQ(r.status, pfmc::RunStatus::landed) << w << " m/s toward " << 45 * k << "°";
+      EXPECT_LT(r.landing_error_m[0], 5.0) << w << " m/s toward " << 45 * k << "°";
+      worst = std::max(worst, r.landing_error_m[0]);
+    }
+  std::cout << "largest leader landing error: " << worst << " m\n";
+}
+
 TEST(RunStatus, ARunNotLandedByTheTimeLimitIsATimeout) {
   json j = glide_scenario(20000.0, 1500.0);
   j["time_limit_s"] = 30.0;

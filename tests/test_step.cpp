@@ -197,11 +197,17 @@ TEST(Energy, TheLeaderPhaseMachineFollowsThePlan) {
   // On the loiter circle, high: loiter.
   const Vec2 on_circle = plan.loiter_centre_m + Vec2(e.loiter_radius_m, 0.0);
   EXPECT_EQ(pfmc::next_leader_phase(e, plan, pfmc::Phase::approach, on_circle, vel, 1e5), pfmc::Phase::loiter);
-  // Low enough that the downwind path left at the planning glide needs all of it: downwind.
-  const double path_m = pfmc::plan_distance_to_go_m(plan, pfmc::Phase::downwind, on_circle, true);
-  const double h_m = path_m / e.planning_glide_ratio;
+  // Low enough that the pattern left, each leg at its own ground speed and the
+  // planning glide's sink rate, needs all of it: downwind.
+  const double h_m = plan.v_z_mps * pfmc::plan_time_to_go_s(plan, pfmc::Phase::downwind, on_circle, true);
   EXPECT_EQ(pfmc::next_leader_phase(e, plan, pfmc::Phase::loiter, on_circle, vel, h_m + 1.0), pfmc::Phase::loiter);
   EXPECT_EQ(pfmc::next_leader_phase(e, plan, pfmc::Phase::loiter, on_circle, vel, h_m - 1.0), pfmc::Phase::downwind);
+  // The air-path rule (energy.ground_glide false): the path at the planning glide.
+  pfmc::EnergyParams air = e;
+  air.ground_glide = false;
+  const double h_air = pfmc::plan_distance_to_go_m(plan, pfmc::Phase::downwind, on_circle, true) / e.planning_glide_ratio;
+  EXPECT_EQ(pfmc::next_leader_phase(air, plan, pfmc::Phase::loiter, on_circle, vel, h_air + 1.0), pfmc::Phase::loiter);
+  EXPECT_EQ(pfmc::next_leader_phase(air, plan, pfmc::Phase::loiter, on_circle, vel, h_air - 1.0), pfmc::Phase::downwind);
   // At the turn's entry: the final turn; past its centre heading along final: final.
   EXPECT_EQ(pfmc::next_leader_phase(e, plan, pfmc::Phase::downwind, plan.turn_entry_m, vel, 50.0),
             pfmc::Phase::final_turn);
