@@ -1,6 +1,7 @@
 #include "core/energy.hpp"
 #include "core/terrain.hpp"
 #include "core/svv.hpp"
+#include "core/vehicle.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -122,39 +123,41 @@ Vec2 terrain_clear_loiter_centre(const EnergyPlan& plan, const EnergyParams& e, 
   return best;
 }
 
+namespace {
+/// Angle still to turn in the final turn from p's radial to the FTP radial
+/// (−side), in the turn sense [rad]; 0 just past the FTP.
+double final_turn_left_rad(const EnergyPlan& plan, const Vec2& p_m, bool counterclockwise) {
+  const Vec2 r = p_m - plan.turn_centre_m;
+  const Vec2 end = -plan.turn_side;
+  double a = std::atan2(r.x() * end.y() - r.y() * end.x(), r.dot(end));
+  if (!counterclockwise) a = -a;
+  if (a < 0.0) a += 2.0 * kPlanPi;
+  return a > 1.5 * kPlanPi ? 0.0 : a;
+}
+
+/// The straight leg from p to q at its ground speed in the plan's wind [s].
+double leg_time_s(const EnergyPlan& plan, const Vec2& p_m, const Vec2& q_m) {
+  const Vec2 leg = q_m - p_m;
+  const double d = leg.norm();
+  return d > 1e-9 ? d / ground_speed_along(leg / d, plan.v_h_mps, plan.wind_mps) : 0.0;
+}
+}  // namespace
+
 double plan_distance_to_go_m(const EnergyPlan& plan, Phase ph, const Vec2& p_m, bool counterclockwise) {
   const double half_turn = kPlanPi * plan.turn_radius_m;
   switch (ph) {
     case Phase::downwind: return (p_m - plan.turn_entry_m).norm() + half_turn + plan.final_length_m;
-    case Phase::final_turn: {
-      // Angle still to turn from the current radial to the FTP radial (−side), in the turn sense.
-      const Vec2 r = p_m - plan.turn_centre_m;
-      const Vec2 end = -plan.turn_side;
-      double a = std::atan2(r.x() * end.y() - r.y() * end.x(), r.dot(end));
-      if (!counterclockwise) a = -a;
-      if (a < 0.0) a += 2.0 * kPlanPi;
-      if (a > 1.5 * kPlanPi) a = 0.0;  // just past the FTP
-      return a * plan.turn_radius_m + plan.final_length_m;
-    }
+    case Phase::final_turn:
+      return final_turn_left_rad(plan, p_m, counterclockwise) * plan.turn_radius_m + plan.final_length_m;
     case Phase::final_leg: return (p_m - plan.aim_m).norm();
     default: return 0.0;
   }
 }
 
-namespace {
-/// Ground speed along the unit course u at horizontal airspeed v_h in wind w,
-/// crabbing to hold the course [m/s] (0.1 at the least).
-double ground_speed_on_course(const Vec2& u, double v_h, const Vec2& w) {
-  const double along = w.dot(u), across = w.x() * u.y() - w.y() * u.x();
-  const double a2 = v_h * v_h - across * across;
-  return std::max(0.1, along + (a2 > 0.0 ? std::sqrt(a2) : 0.0));
-}
-}  // namespace
-
 double plan_time_to_go_s(const EnergyPlan& plan, Phase ph, const Vec2& p_m, bool counterclockwise) {
   const double v_h = plan.v_h_mps;
   const Vec2& w = plan.wind_mps;
-  const double t_final = plan.final_length_m / ground_speed_on_course(plan.final_dir, v_h, w);
+  const double t_final = plan.final_length_m / ground_speed_along(plan.final_dir, v_h, w);
   // The rest of the half turn from the radial angle a0 still to turn a:
   // eight pieces, each at the ground speed of its mid-course.
   auto turn_time = [&](const Vec2& radial, double a) {
@@ -166,32 +169,19 @@ double plan_time_to_go_s(const EnergyPlan& plan, Phase ph, const Vec2& p_m, bool
       const Vec2 r(std::cos(ang) * radial.x() - std::sin(ang) * radial.y(),
                    std::sin(ang) * radial.x() + std::cos(ang) * radial.y());
       const Vec2 course = counterclockwise ? Vec2(-r.y(), r.x()) : Vec2(r.y(), -r.x());
-      t += (a / 8.0) * plan.turn_radius_m / ground_speed_on_course(course, v_h, w);
+      t += (a / 8.0) * plan.turn_radius_m / ground_speed_along(course, v_h, w);
     }
     return t;
   };
   switch (ph) {
-    case Phase::downwind: {
-      const Vec2 leg = plan.turn_entry_m - p_m;
-      const double d = leg.norm();
-      const double t_leg = d > 1e-9 ? d / ground_speed_on_course(leg / d, v_h, w) : 0.0;
-      return t_leg + turn_time(plan.turn_side, kPlanPi) + t_final;
-    }
+    case Phase::downwind: return leg_time_s(plan, p_m, plan.turn_entry_m) + turn_time(plan.turn_side, kPlanPi) + t_final;
     case Phase::final_turn: {
       const Vec2 r = p_m - plan.turn_centre_m;
-      const Vec2 end = -plan.turn_side;
-      double a = std::atan2(r.x() * end.y() - r.y() * end.x(), r.dot(end));
-      if (!counterclockwise) a = -a;
-      if (a < 0.0) a += 2.0 * kPlanPi;
-      if (a > 1.5 * kPlanPi) a = 0.0;  // just past the FTP
       const double rn = r.norm();
-      return turn_time(rn > 1e-9 ? Vec2(r / rn) : Vec2(plan.turn_side), a) + t_final;
+      return turn_time(rn > 1e-9 ? Vec2(r / rn) : Vec2(plan.turn_side), final_turn_left_rad(plan, p_m, counterclockwise)) +
+             t_final;
     }
-    case Phase::final_leg: {
-      const Vec2 leg = plan.aim_m - p_m;
-      const double d = leg.norm();
-      return d > 1e-9 ? d / ground_speed_on_course(leg / d, v_h, w) : 0.0;
-    }
+    case Phase::final_leg: return leg_time_s(plan, p_m, plan.aim_m);
     default: return 0.0;
   }
 }

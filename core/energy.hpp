@@ -38,7 +38,7 @@ struct EnergyPlan {
 /// Time still to fly from p along the plan in phase `ph` (downwind,
 /// final_turn or final_leg; 0 for others) [s]: each leg at the ground speed
 /// the plan's wind gives its course at the planning glide's horizontal
-/// airspeed, holding the track.
+/// airspeed, holding the track (ground_speed_along).
 double plan_time_to_go_s(const EnergyPlan& plan, Phase ph, const Vec2& p_m, bool counterclockwise);
 
 /// The plan with a given final heading f̂ (unit); the final length uses the

@@ -16,14 +16,6 @@ Vec2 saturate(const Vec2& v, double max_norm) {
   return n > max_norm ? Vec2(v * (max_norm / n)) : v;
 }
 
-/// Ground speed achievable along unit direction d at horizontal airspeed va in
-/// wind w: w·d + sqrt(va² − (w·n)²), n ⟂ d. Never below a crawl.
-double ground_speed_along(const Vec2& d, double va_mps, const Vec2& w_mps) {
-  const double along = w_mps.dot(d);
-  const double cross = w_mps.x() * d.y() - w_mps.y() * d.x();
-  return std::max(0.5, along + std::sqrt(std::max(0.0, va_mps * va_mps - cross * cross)));
-}
-
 Vec3 air_velocity_of(const State& s, int i) { return Vec3(s.va_x_mps[i], s.va_y_mps[i], s.va_z_mps[i]); }
 
 bool finite_state(const State& s, int i) {

@@ -96,4 +96,10 @@ double bank_from_turn_rate_rad(double turn_rate_rad_s, double airspeed_mps) {
   return std::atan(airspeed_mps * turn_rate_rad_s / kGravity_mps2);
 }
 
+double ground_speed_along(const Vec2& d, double va_mps, const Vec2& w_mps) {
+  const double along = w_mps.dot(d);
+  const double cross = w_mps.x() * d.y() - w_mps.y() * d.x();
+  return std::max(0.5, along + std::sqrt(std::max(0.0, va_mps * va_mps - cross * cross)));
+}
+
 }  // namespace pfmc

@@ -82,4 +82,9 @@ double bank_from_accel_rad(const Vec2& u_mps2, double course_rad);
 /// Bank angle of a coordinated turn at rate φ̇ and airspeed V: tan μ = V φ̇ / g [rad].
 double bank_from_turn_rate_rad(double turn_rate_rad_s, double airspeed_mps);
 
+/// Ground speed achievable along unit direction d at horizontal airspeed va in
+/// wind w, crabbing to hold the course: w·d + sqrt(va² − (w·n)²), n ⟂ d.
+/// Never below a crawl (0.5 m/s) [m/s].
+double ground_speed_along(const Vec2& d, double va_mps, const Vec2& w_mps);
+
 }  // namespace pfmc

@@ -270,24 +270,31 @@ TEST(StretchGlide, TerrainAheadEnRouteKeepsTheHeight_Eq1) {
   EXPECT_GT(za, zb + 10.0);
 }
 
+namespace {
+/// Five 1700 m peaks 300 m apart across the line to the target, 1500 m ahead
+/// of a parafoil released at 1900 m: a 1.2 km wall, with the given svv keys.
+pfmc::Scenario wall_across_the_path(const json& svv) {
+  json j = json::parse(R"({
+    "name": "wall", "dt_s": 0.1, "time_limit_s": 900, "target_m": [0, 0, 0],
+    "parafoils": [{"release_m": [-3000, 30, 1900], "heading_deg": 0}],
+    "energy": {"mode": "homing"}
+  })");
+  json peaks = json::array();
+  for (double y : {-600.0, -300.0, 0.0, 300.0, 600.0})
+    peaks.push_back({{"x_m", -1500.0}, {"y_m", y}, {"height_m", 1700.0}, {"xs_m", 180.0}, {"ys_m", 180.0}});
+  j["terrain"] = {{"peaks", peaks}};
+  j["svv"] = svv;
+  return parse(j);
+}
+}  // namespace
+
 TEST(EscapeSide, AWallAcrossThePathIsFlownRoundWhenTheSideIsKept_Eq17) {
-  // Five 1700 m peaks 300 m apart across the line to the target: a 1.2 km
-  // wall. Sliding along it turns the direction to the target, so c = r_t × r_p
+  // Sliding along the wall turns the direction to the target, so c = r_t × r_p
   // changes sign; the paper's rule then reverses the slide, the parafoil
   // shuttles in front of the wall and strikes it. Keeping the side taken at
   // first contact carries it round the end.
   auto wall = [](const char* side) {
-    json j = json::parse(R"({
-      "name": "wall", "dt_s": 0.1, "time_limit_s": 900, "target_m": [0, 0, 0],
-      "parafoils": [{"release_m": [-3000, 30, 1900], "heading_deg": 0}],
-      "energy": {"mode": "homing"}
-    })");
-    json peaks = json::array();
-    for (double y : {-600.0, -300.0, 0.0, 300.0, 600.0})
-      peaks.push_back({{"x_m", -1500.0}, {"y_m", y}, {"height_m", 1700.0}, {"xs_m", 180.0}, {"ys_m", 180.0}});
-    j["terrain"] = {{"peaks", peaks}};
-    j["svv"] = {{"escape_side", side}, {"route", false}};  // the fields alone
-    return parse(j);
+    return wall_across_the_path({{"escape_side", side}, {"route", false}});  // the fields alone
   };
   const pfmc::Scenario kept = wall("kept"), paper = wall("paper");
   Recorder rec;
@@ -305,16 +312,7 @@ TEST(Route, AWallIsFlownRoundOnTheRouteEvenWithThePapersEscapeSide) {
   // The wall above, with the paper's escape side (which alone strikes it):
   // the route leads round an end before the wall's field acts, it lands, and
   // never comes within the clearance margin of the ground.
-  json j = json::parse(R"({
-    "name": "wall", "dt_s": 0.1, "time_limit_s": 900, "target_m": [0, 0, 0],
-    "parafoils": [{"release_m": [-3000, 30, 1900], "heading_deg": 0}],
-    "energy": {"mode": "homing"}, "svv": {"escape_side": "paper"}
-  })");
-  json peaks = json::array();
-  for (double y : {-600.0, -300.0, 0.0, 300.0, 600.0})
-    peaks.push_back({{"x_m", -1500.0}, {"y_m", y}, {"height_m", 1700.0}, {"xs_m", 180.0}, {"ys_m", 180.0}});
-  j["terrain"] = {{"peaks", peaks}};
-  const pfmc::Scenario sc = parse(j);
+  const pfmc::Scenario sc = wall_across_the_path({{"escape_side", "paper"}});
   Recorder rec;
   const pfmc::RunResult r = pfmc::simulate(sc, pfmc::nominal_inputs(sc, 1), &rec);
   EXPECT_EQ(r.status, pfmc::RunStatus::landed);
