@@ -271,7 +271,7 @@ class Terrain:
 
 REQUIRED_COLUMNS = ["t_s", "parafoil", "x_m", "y_m", "z_m", "formation_error_m", "phase"]
 FLOAT_COLUMNS = ["t_s", "x_m", "y_m", "z_m", "terrain_m", "heading_deg", "gamma_deg", "airspeed_mps",
-                 "bank_deg", "wind_x_mps", "wind_y_mps", "vt_x", "vt_y", "vp_x", "vp_y", "vg_x", "vg_y",
+                 "bank_deg", "wind_x_mps", "wind_y_mps", "wind_z_mps", "vt_x", "vt_y", "vp_x", "vp_y", "vg_x", "vg_y",
                  "formation_error_m"]
 
 

@@ -68,7 +68,7 @@ void write_atomic(const fs::path& path, const std::string& content) { pfmc::writ
 class CsvTrajectory final : public pfmc::StepObserver {
  public:
   CsvTrajectory() {
-    out_ = "t_s,parafoil,x_m,y_m,z_m,terrain_m,heading_deg,gamma_deg,airspeed_mps,bank_deg,wind_x_mps,wind_y_mps,"
+    out_ = "t_s,parafoil,x_m,y_m,z_m,terrain_m,heading_deg,gamma_deg,airspeed_mps,bank_deg,wind_x_mps,wind_y_mps,wind_z_mps,"
            "vt_x,vt_y,vp_x,vp_y,vg_x,vg_y,formation_error_m,phase\n";
   }
   void on_step(const pfmc::StepSample& s) override {
@@ -76,9 +76,9 @@ class CsvTrajectory final : public pfmc::StepObserver {
     const pfmc::VehicleState& v = *s.state;
     char buf[512];
     std::snprintf(buf, sizeof buf,
-                  "%.2f,%d,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%s\n",
+                  "%.2f,%d,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%s\n",
                   s.t_s, s.parafoil, v.p_m.x(), v.p_m.y(), v.p_m.z(), s.terrain_m, v.heading_rad * deg,
-                  v.gamma_rad * deg, v.airspeed_mps, s.bank_rad * deg, s.wind_mps.x(), s.wind_mps.y(), s.svv.v_t.x(),
+                  v.gamma_rad * deg, v.airspeed_mps, s.bank_rad * deg, s.wind_mps.x(), s.wind_mps.y(), s.wind_z_mps, s.svv.v_t.x(),
                   s.svv.v_t.y(), s.svv.v_p.x(), s.svv.v_p.y(), s.svv.v_g.x(), s.svv.v_g.y(), s.formation_error_m,
                   pfmc::phase_name(s.phase));
     out_ += buf;

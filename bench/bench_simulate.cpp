@@ -46,6 +46,16 @@ void BM_PaperRunDrydenSevere(benchmark::State& state) {
   run(state, sc);
 }
 
+/// The strong-gust paper run in a correlated Dryden field (vertical gusts
+/// included) with the sensed wind estimate, on each instruction set: issue
+/// 13's cost target is at most 1.3 times BM_PaperRunStrongGustsOn's.
+void BM_PaperRunCorrelatedFieldOn(benchmark::State& state) {
+  pfmc::Scenario sc = paper("strong");
+  sc.gusts.model = pfmc::GustModelKind::dryden;
+  sc.gusts.field = pfmc::GustField::correlated;
+  if (const auto* k = kernels_arg(state)) run(state, sc, k->isa);
+}
+
 /// Strong-gust runs of a 4-column formation of state.range(0) parafoils, 60 m
 /// apart (issue 11's formation-size figures: the cost per parafoil-step at
 /// 48 should be at most 1.5 times that at 6).
@@ -183,4 +193,5 @@ BENCHMARK(BM_PaperRunNoGusts)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PaperRunDrydenSevere)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FormationSize)->Arg(6)->Arg(12)->Arg(24)->Arg(48)->Arg(100)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PaperRunStrongGustsOn)->DenseRange(0, 2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PaperRunCorrelatedFieldOn)->DenseRange(0, 2)->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();

@@ -71,6 +71,22 @@ struct PairIo {
   double* nearest_sq_m2 = nullptr;                ///< squared closest approach to anyone in reach (1e60: none)
 };
 
+/// A gust field's random Fourier modes (n_modes, a multiple of kWidth; the
+/// padding has zero amplitudes) summed at each of n_points points of the air
+/// frame at time t_s. Mode m goes to partial sum m mod kWidth on every set,
+/// and the partial sums are added in order, so the bits do not depend on it.
+struct GustModesIo {
+  int n_modes = 0;
+  const double *k_x = nullptr, *k_y = nullptr, *k_z = nullptr;  ///< wavevectors [rad/m]
+  const double* omega = nullptr;                              ///< each mode's own frequency [rad/s]
+  const double *a_x = nullptr, *a_y = nullptr, *a_z = nullptr;  ///< cosine amplitudes [m/s]
+  const double *b_x = nullptr, *b_y = nullptr, *b_z = nullptr;  ///< sine amplitudes [m/s]
+  int n_points = 0;
+  const double *x_m = nullptr, *y_m = nullptr, *z_m = nullptr;
+  double t_s = 0.0;
+  double *u_mps = nullptr, *v_mps = nullptr, *w_mps = nullptr;  ///< per point, written
+};
+
 enum class Isa : std::uint8_t { generic, avx2, avx512 };
 const char* isa_name(Isa isa);
 /// The set named `name` ("generic", "avx2", "avx512"); false for any other name.
@@ -81,6 +97,7 @@ struct Kernels {
   int lanes;  ///< doubles per vector register (1 for generic)
   void (*actuate)(const ActuateIo& io, double dt_s);
   void (*pairs)(const PairIo& io, const PairParams& p);
+  void (*gust_modes)(const GustModesIo& io);
   // The elementary functions on kWidth values, for the tests.
   void (*sincos)(const double* x, double* s, double* c);
   void (*atan)(const double* x, double* y);

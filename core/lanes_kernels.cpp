@@ -188,6 +188,39 @@ void pairs(const PairIo& io, const PairParams& prm) {
   }
 }
 
+void gust_modes(const GustModesIo& io) {
+  constexpr int kSums = kWidth / W;  // registers of partial sums: slot m mod kWidth for mode m
+  for (int p = 0; p < io.n_points; ++p) {
+    const V x = lane::splat<V>(io.x_m[p]), y = lane::splat<V>(io.y_m[p]), z = lane::splat<V>(io.z_m[p]);
+    const V t = lane::splat<V>(io.t_s);
+    V u[kSums], v[kSums], w[kSums];
+    for (int s = 0; s < kSums; ++s) u[s] = v[s] = w[s] = lane::splat<V>(0.0);
+    for (int m = 0; m < io.n_modes; m += kWidth)
+      for (int s = 0; s < kSums; ++s) {
+        const int c = m + s * W;
+        stages::gust_modes<V>(load_as<V>(io.k_x + c), load_as<V>(io.k_y + c), load_as<V>(io.k_z + c),
+                              load_as<V>(io.omega + c), load_as<V>(io.a_x + c), load_as<V>(io.a_y + c),
+                              load_as<V>(io.a_z + c), load_as<V>(io.b_x + c), load_as<V>(io.b_y + c),
+                              load_as<V>(io.b_z + c), x, y, z, t, u[s], v[s], w[s]);
+      }
+    double su[kWidth], sv[kWidth], sw[kWidth];
+    for (int s = 0; s < kSums; ++s) {
+      lane::store(su + s * W, u[s]);
+      lane::store(sv + s * W, v[s]);
+      lane::store(sw + s * W, w[s]);
+    }
+    double tu = 0.0, tv = 0.0, tw = 0.0;
+    for (int l = 0; l < kWidth; ++l) {
+      tu += su[l];
+      tv += sv[l];
+      tw += sw[l];
+    }
+    io.u_mps[p] = tu;
+    io.v_mps[p] = tv;
+    io.w_mps[p] = tw;
+  }
+}
+
 void sincos_k(const double* x, double* s, double* c) {
   for (int k = 0; k < kWidth; k += W) {
     V vs, vc;
@@ -209,6 +242,6 @@ void exp_k(const double* x, double* y) {
 }  // namespace
 
 extern const Kernels kKernels;
-constinit const Kernels kKernels{Isa::PFMC_LANES_ISA, W, &actuate, &pairs, &sincos_k, &atan_k, &atan2_k, &exp_k};
+constinit const Kernels kKernels{Isa::PFMC_LANES_ISA, W, &actuate, &pairs, &gust_modes, &sincos_k, &atan_k, &atan2_k, &exp_k};
 
 }  // namespace pfmc::lanes::PFMC_LANES_ISA

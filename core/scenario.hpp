@@ -72,7 +72,7 @@ struct ReleaseState {
 };
 
 enum class GustModelKind { none, paper, dryden };
-enum class GustField { shared, independent };
+enum class GustField { shared, independent, correlated };
 enum class WindEstimate { truth, mean, lowpass };
 enum class ShearModel { none, log };
 
@@ -93,6 +93,18 @@ struct GustParams {
   /// `dryden`: sweep speed for τ = L/V [m/s]; a fixed figure so that the noise
   /// realisation does not depend on how the vehicle flies.
   double dryden_sweep_speed_mps = 12.0;
+  // `correlated` field (docs/model.md §9): a frozen isotropic Dryden field of
+  // random Fourier modes, advected with the mean wind at release height.
+  int field_modes = 32;                    ///< Fourier modes of one run's field
+  double field_length_m = 533.4;           ///< L of the field's spectrum (MIL-F-8785C above 2000 ft: 1750 ft)
+  double field_min_wavelength_m = 50.0;    ///< shorter eddies are left out (four samples a wavelength at 12 m/s)
+  /// Each parafoil samples the field this often [s]; in between its gust is
+  /// interpolated linearly, one interval late.
+  double field_sample_interval_s = 1.0;
+  /// Random-sweeping decorrelation speed [m/s]: mode k changes at k·this
+  /// (0: frozen). A fixed figure, not the level's σ, so that two levels of a
+  /// run differ only in scale.
+  double field_eddy_speed_mps = 1.6;
 };
 
 /// Mean wind (horizontal), optionally with a logarithmic shear profile.
@@ -218,8 +230,8 @@ inline constexpr Named<ObstacleModel> kObstacleModels[] = {
 inline constexpr Named<ShearModel> kShearModels[] = {{"none", ShearModel::none}, {"log", ShearModel::log}};
 inline constexpr Named<GustModelKind> kGustModels[] = {
     {"none", GustModelKind::none}, {"paper", GustModelKind::paper}, {"dryden", GustModelKind::dryden}};
-inline constexpr Named<GustField> kGustFields[] = {{"shared", GustField::shared},
-                                                   {"independent", GustField::independent}};
+inline constexpr Named<GustField> kGustFields[] = {
+    {"shared", GustField::shared}, {"independent", GustField::independent}, {"correlated", GustField::correlated}};
 inline constexpr Named<WindEstimate> kWindEstimates[] = {
     {"truth", WindEstimate::truth}, {"mean", WindEstimate::mean}, {"lowpass", WindEstimate::lowpass}};
 inline constexpr Named<GuidanceMode> kGuidanceModes[] = {{"svv", GuidanceMode::svv}, {"apf", GuidanceMode::apf}};

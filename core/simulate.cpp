@@ -81,6 +81,16 @@ void validate(const Scenario& sc, const RunInputs& in) {
          Problems::show(sc.svv.alpha));
   p.positive(sc.gusts.paper_knot_interval_s, "scenario.gusts.paper_knot_interval_s");
   p.positive(sc.gusts.dryden_sweep_speed_mps, "scenario.gusts.dryden_sweep_speed_mps");
+  if (sc.gusts.field == GustField::correlated && sc.gusts.model != GustModelKind::none) {
+    p.need(sc.gusts.model == GustModelKind::dryden, "scenario.gusts.field", "a correlated field of model dryden",
+           name_of(kGustModels, sc.gusts.model));
+    p.need(sc.gusts.field_modes >= 1, "scenario.gusts.field_modes", "at least one mode", std::to_string(sc.gusts.field_modes));
+    p.positive(sc.gusts.field_length_m, "scenario.gusts.field_length_m");
+    p.positive(sc.gusts.field_min_wavelength_m, "scenario.gusts.field_min_wavelength_m");
+    p.positive(sc.gusts.field_sample_interval_s, "scenario.gusts.field_sample_interval_s");
+    p.need(sc.gusts.field_eddy_speed_mps >= 0.0, "scenario.gusts.field_eddy_speed_mps", ">= 0",
+           Problems::show(sc.gusts.field_eddy_speed_mps));
+  }
   p.need(sc.collision_distance_m >= 0.0 && sc.near_miss_distance_m >= 0.0, "scenario.collision_distance_m",
          "distances >= 0", Problems::show(sc.collision_distance_m));
   for (std::size_t k = 0; k < sc.formation.edges.size(); ++k) {

@@ -62,6 +62,7 @@ struct StepSample {
   const VehicleState* state = nullptr;
   double terrain_m = 0.0;
   Vec2 wind_mps = Vec2::Zero();
+  double wind_z_mps = 0.0;          ///< vertical gust [m/s]
   SvvField svv;
   double formation_error_m = 0.0;   ///< |x_i − x_0 − h_i| (0 for the leader)
   double bank_rad = 0.0;

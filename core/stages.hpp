@@ -168,5 +168,19 @@ PFMC_LANE_INLINE Push<V> push(lane::Mask<V> m, V px, V py, V pz, V qx, V qy, V q
   return out;
 }
 
+/// One register of a gust field's random Fourier modes at one point
+/// (docs/model.md §9): phase θ = k·x − ω t, and a cos θ + b sin θ added to
+/// the velocity sums (u, v, w).
+template <class V>
+PFMC_LANE_INLINE void gust_modes(V kx, V ky, V kz, V omega, V ax, V ay, V az, V bx, V by, V bz, V x, V y, V z, V t,
+                                 V& u, V& v, V& w) {
+  const V theta = ((kx * x + ky * y) + kz * z) - omega * t;
+  V s, c;
+  fm::sincos(theta, s, c);
+  u = u + (ax * c + bx * s);
+  v = v + (ay * c + by * s);
+  w = w + (az * c + bz * s);
+}
+
 }  // PFMC_ISA_NAMESPACE
 }  // namespace pfmc::stages

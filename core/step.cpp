@@ -312,7 +312,9 @@ State initial_state(const Model& m) {
   const Scenario& sc = m.sc;
   const RunInputs& in = m.in;
   const int n = m.n, np = m.np;
-  State s(GustGenerator(sc.gusts, n, in.campaign_seed, in.run_index, in.mean_wind.toward_rad, m.dt_s));
+  // A correlated field moves with the mean wind at the leader's release height.
+  State s(GustGenerator(sc.gusts, n, in.campaign_seed, in.run_index, in.mean_wind.toward_rad, m.dt_s,
+                        m.mean_wind.at(in.release[0].p_m.z() - m.h0_m), &m.kernels));
   s.pos_m.resize(n);
   for (auto* a : {&s.heading_rad, &s.gamma_rad, &s.turn_rate_rad_s, &s.va_x_mps, &s.va_y_mps, &s.va_z_mps,
                   &s.va_h_mps, &s.max_turn_accel_seen_mps2})
@@ -323,7 +325,8 @@ State initial_state(const Model& m) {
   for (auto* a : {&s.x_m, &s.v_mps, &s.wind_mps, &s.wind_est_mps, &s.gust_mps, &s.u_mps2, &s.rep_m, &s.v_svv_mps,
                   &s.field_total_mps})
     a->assign(n, Vec2::Zero());
-  for (auto* a : {&s.vz_mps, &s.height_agl_m, &s.height_above_aim_m, &s.avoid_w, &s.nearest_sq_m2, &s.tan_gamma_cmd})
+  for (auto* a : {&s.vz_mps, &s.gust_z_mps, &s.height_agl_m, &s.height_above_aim_m, &s.avoid_w, &s.nearest_sq_m2,
+                  &s.tan_gamma_cmd})
     a->assign(n, 0.0);
   s.terrain_skip_m.assign(n, -1.0);
   s.terrain_skip_slope.assign(n, 0.0);
@@ -405,7 +408,7 @@ bool begin_step(const Model& m, State& s) {
 void sense(const Model& m, State& s) {
   const int n = m.n;
   for (int i = 0; i < n; ++i) s.height_agl_m[i] = s.pos_m[i].z() - m.h0_m;
-  s.gusts.advance(s.t_s, s.height_agl_m.data(), s.gust_mps.data());
+  s.gusts.advance(s.t_s, s.pos_m.data(), s.height_agl_m.data(), s.gust_mps.data(), s.gust_z_mps.data());
   // The first step's estimate is the truth or, for the others, the mean wind.
   const WindEstimate estimate =
       s.k == 0 && m.sc.wind_estimate != WindEstimate::truth ? WindEstimate::mean : m.sc.wind_estimate;
@@ -423,7 +426,7 @@ void sense(const Model& m, State& s) {
       }
       const Vec3 va_i = air_velocity_of(s, i);
       s.v_mps[i] = va_i.head<2>() + s.wind_mps[i];
-      s.vz_mps[i] = va_i.z();
+      s.vz_mps[i] = va_i.z() + s.gust_z_mps[i];
     }
     // The separation kernel's inputs, laid out a stage early: a vector load
     // spanning scalar stores still in flight waits for them (docs/performance.md).
@@ -832,7 +835,7 @@ void integrate(const Model& m, State& s) {
   for (int i = 0; i < n; ++i) {
     if (!s.airborne[i]) continue;
     const Vec3 p_old = s.pos_m[i];
-    s.pos_m[i] += (air_velocity_of(s, i) + Vec3(s.wind_mps[i].x(), s.wind_mps[i].y(), 0.0)) * dt;  // Eq. 1
+    s.pos_m[i] += (air_velocity_of(s, i) + Vec3(s.wind_mps[i].x(), s.wind_mps[i].y(), s.gust_z_mps[i])) * dt;  // Eq. 1
     if (!finite_state(s, i)) {
       r.parafoil_status[i] = RunStatus::numerical_failure;
       s.failed = true;
@@ -961,6 +964,7 @@ void observe(const Model& m, const State& s, StepObserver& observer, bool touchd
     smp.parafoil = i;
     smp.state = &vs;
     smp.wind_mps = s.wind_mps[i];
+    smp.wind_z_mps = s.gust_z_mps[i];
     smp.svv = s.field[i];
     smp.bank_rad = bank_from_turn_rate_rad(s.turn_rate_rad_s[i], s.airspeed_mps[i]);
     if (touchdowns) {

@@ -112,6 +112,7 @@ struct State {
   double t_s = 0.0;
   std::vector<Vec2> x_m, v_mps, wind_mps, gust_mps;  ///< horizontal position, ground velocity, wind
   std::vector<double> vz_mps, height_agl_m, height_above_aim_m;
+  std::vector<double> gust_z_mps;  ///< vertical gust (a correlated field's; else 0) [m/s]
   std::vector<SvvField> field;       ///< kept for the observer only
   std::vector<Vec2> field_total_mps; ///< the SVV resultant V_i
   std::vector<double> avoid_w;       ///< avoidance priority a_i ∈ [0, 1]

@@ -35,27 +35,131 @@ DrydenScales dryden_scales(const GustParams& g, double height_agl_m) {
     const double k = 0.177 + 0.000823 * h_ft;
     DrydenScales s;
     s.length_u_m = h_ft / std::pow(k, 1.2) * kFt;
-    s.sigma_u_mps = 0.1 * g.dryden_w20_mps / std::pow(k, 0.4);
+    s.sigma_w_mps = 0.1 * g.dryden_w20_mps;
+    s.sigma_u_mps = s.sigma_w_mps / std::pow(k, 0.4);
     return s;
   };
   const double h_ft = std::max(height_agl_m / kFt, 10.0);
   if (h_ft <= 1000.0) return low(h_ft);
-  const DrydenScales high{1750.0 * kFt, g.dryden_sigma_high_mps};
+  const DrydenScales high{1750.0 * kFt, g.dryden_sigma_high_mps, g.dryden_sigma_high_mps};
   if (h_ft >= 2000.0) return high;
   const DrydenScales lo = low(1000.0);
   const double f = (h_ft - 1000.0) / 1000.0;
   return {lo.length_u_m + f * (high.length_u_m - lo.length_u_m),
-          lo.sigma_u_mps + f * (high.sigma_u_mps - lo.sigma_u_mps)};
+          lo.sigma_u_mps + f * (high.sigma_u_mps - lo.sigma_u_mps),
+          lo.sigma_w_mps + f * (high.sigma_w_mps - lo.sigma_w_mps)};
+}
+
+namespace {
+/// The Dryden spectrum's cumulative share as a function of θ = atan(kL).
+double dryden_share(double theta) {
+  double s2, c2, s4, c4;
+  fm::sincos(2.0 * theta, s2, c2);
+  fm::sincos(4.0 * theta, s4, c4);
+  return 16.0 / (3.0 * kPi) * (0.375 * theta - 0.25 * s2 + s4 / 32.0);
+}
+}  // namespace
+
+double dryden_spectrum_fraction(double k_max_rad_m, double length_m) {
+  return dryden_share(std::atan(k_max_rad_m * length_m));
+}
+
+CorrelatedField::CorrelatedField(const GustParams& p, Engine& engine) {
+  n_modes_ = p.field_modes;
+  n_padded_ = lanes::padded(n_modes_);
+  data_.assign(10 * static_cast<std::size_t>(n_padded_), 0.0);
+  auto col = [&](int c) { return data_.data() + static_cast<std::size_t>(c) * n_padded_; };
+  const double L = p.field_length_m;
+  const double theta_max = std::atan(2.0 * kPi / p.field_min_wavelength_m * L);
+  const double share_max = dryden_share(theta_max);
+  variance_ = share_max;
+  // a = c ξ × k̂ has E|a_i|² = 2c²/3 per component; a cosine and a sine per
+  // mode and n modes give σ² = (4/3)·n c²/2 = share_max for c² = 3 share_max / (2n).
+  const double amp = std::sqrt(1.5 * share_max / n_modes_);
+  boost::random::uniform_real_distribution<double> u01(0.0, 1.0);
+  boost::random::normal_distribution<double> n01;
+  for (int m = 0; m < n_modes_; ++m) {
+    // |k| stratified: one mode per n-th of the kept spectrum, the share
+    // inverted by safeguarded Newton steps in θ (dF/dθ = (16/3π) sin⁴θ).
+    const double target = (m + u01(engine)) / n_modes_ * share_max;
+    double lo = 0.0, hi = theta_max, th = 0.5 * (lo + hi);
+    for (int it = 0; it < 100; ++it) {
+      const double f = dryden_share(th) - target;
+      if (std::fabs(f) < 1e-15) break;
+      (f < 0.0 ? lo : hi) = th;
+      const double sn = fm::sin(th);
+      const double slope = 16.0 / (3.0 * kPi) * sn * sn * sn * sn;
+      double next = slope > 0.0 ? th - f / slope : 0.5 * (lo + hi);
+      if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+      if (hi - lo < 1e-15) break;
+      th = next;
+    }
+    double sn, cs;
+    fm::sincos(th, sn, cs);
+    const double k = sn / cs / L;
+    const double mu = 2.0 * u01(engine) - 1.0, phi = 2.0 * kPi * u01(engine);
+    double sp, cp;
+    fm::sincos(phi, sp, cp);
+    const double rho = std::sqrt(std::max(0.0, 1.0 - mu * mu));
+    const Vec3 kh(rho * cp, rho * sp, mu);
+    const Vec3 xi(n01(engine), n01(engine), n01(engine)), zeta(n01(engine), n01(engine), n01(engine));
+    auto cross = [](const Vec3& x, const Vec3& y) {
+      return Vec3(x.y() * y.z() - x.z() * y.y(), x.z() * y.x() - x.x() * y.z(), x.x() * y.y() - x.y() * y.x());
+    };
+    const Vec3 a = amp * cross(xi, kh), b = amp * cross(zeta, kh);
+    const double omega = p.field_eddy_speed_mps * k * n01(engine);
+    const double v[10] = {k * kh.x(), k * kh.y(), k * kh.z(), omega, a.x(), a.y(), a.z(), b.x(), b.y(), b.z()};
+    for (int c = 0; c < 10; ++c) col(c)[m] = v[c];
+  }
+}
+
+void CorrelatedField::sample(const lanes::Kernels& kernels, double t_s, int n, const double* x_m, const double* y_m,
+                             const double* z_m, double* u, double* v, double* w) const {
+  const double* d = data_.data();
+  const std::size_t np = static_cast<std::size_t>(n_padded_);
+  lanes::GustModesIo io;
+  io.n_modes = n_padded_;
+  io.k_x = d;
+  io.k_y = d + np;
+  io.k_z = d + 2 * np;
+  io.omega = d + 3 * np;
+  io.a_x = d + 4 * np;
+  io.a_y = d + 5 * np;
+  io.a_z = d + 6 * np;
+  io.b_x = d + 7 * np;
+  io.b_y = d + 8 * np;
+  io.b_z = d + 9 * np;
+  io.n_points = n;
+  io.x_m = x_m;
+  io.y_m = y_m;
+  io.z_m = z_m;
+  io.t_s = t_s;
+  io.u_mps = u;
+  io.v_mps = v;
+  io.w_mps = w;
+  kernels.gust_modes(io);
 }
 
 GustGenerator::GustGenerator(const GustParams& params, int n_parafoils, std::uint64_t campaign_seed,
-                             std::uint64_t run_index, double mean_toward_rad, double dt_s)
+                             std::uint64_t run_index, double mean_toward_rad, double dt_s, Vec2 advect_mps,
+                             const lanes::Kernels* kernels)
     : p_(params),
       dt_s_(dt_s),
       axis_u_(std::cos(mean_toward_rad), std::sin(mean_toward_rad)),
       axis_v_(-std::sin(mean_toward_rad), std::cos(mean_toward_rad)),
-      n_parafoils_(n_parafoils) {
+      n_parafoils_(n_parafoils),
+      advect_mps_(advect_mps),
+      kernels_(kernels ? kernels : &lanes::kernels(lanes::Isa::generic)) {
   if (p_.model == GustModelKind::none) return;
+  if (p_.field == GustField::correlated) {
+    Engine e = make_engine(campaign_seed, run_index, StreamTag::gusts, 0);
+    field_ = CorrelatedField(p_, e);
+    sample_steps_ = std::max(1, static_cast<int>(std::lround(p_.field_sample_interval_s / dt_s)));
+    scratch_.assign(6 * static_cast<std::size_t>(n_parafoils), 0.0);
+    sample_prev_.assign(3 * static_cast<std::size_t>(n_parafoils), 0.0);
+    sample_next_ = sample_prev_;
+    return;
+  }
   const int n_streams = p_.field == GustField::shared ? 1 : n_parafoils;
   streams_.reserve(n_streams);
   for (int k = 0; k < n_streams; ++k) {
@@ -128,9 +232,54 @@ Vec2 GustGenerator::step_dryden(Stream& s, double height_agl_m) {
   return sc.sigma_u_mps * (s.x_u * axis_u_ + v * axis_v_);
 }
 
-void GustGenerator::advance(double t_s, const double* height_agl_m, Vec2* out) {
+void GustGenerator::sample_field(double t_s, const Vec3* pos_m, const double* height_agl_m) {
+  const int n = n_parafoils_;
+  double* x = scratch_.data();
+  double *y = x + n, *z = y + n, *u = z + n, *v = u + n, *w = v + n;
+  for (int i = 0; i < n; ++i) {  // into the frame the field is frozen in
+    x[i] = pos_m[i].x() - advect_mps_.x() * t_s;
+    y[i] = pos_m[i].y() - advect_mps_.y() * t_s;
+    z[i] = pos_m[i].z();
+  }
+  field_.sample(*kernels_, t_s, n, x, y, z, u, v, w);
+  sample_prev_.swap(sample_next_);
+  double* g = sample_next_.data();
+  for (int i = 0; i < n; ++i) {
+    // dryden_scales' σ without its length scale (one power less).
+    const double h_ft = std::max(height_agl_m[i] / kFt, 10.0);
+    double su = p_.dryden_sigma_high_mps, sw = su;
+    if (h_ft < 2000.0) {
+      const double sw_low = 0.1 * p_.dryden_w20_mps;
+      const double su_low = sw_low / std::pow(0.177 + 0.000823 * std::min(h_ft, 1000.0), 0.4);
+      const double f = std::max(0.0, (h_ft - 1000.0) / 1000.0);
+      su = su_low + f * (su - su_low);
+      sw = sw_low + f * (sw - sw_low);
+    }
+    g[i] = su * u[i];
+    g[n + i] = su * v[i];
+    g[2 * n + i] = sw * w[i];
+  }
+  if (calls_ == 0) sample_prev_ = sample_next_;  // the first interval holds the first sample
+}
+
+void GustGenerator::advance(double t_s, const Vec3* pos_m, const double* height_agl_m, Vec2* out, double* out_z) {
+  for (int i = 0; i < n_parafoils_; ++i) out_z[i] = 0.0;
   if (p_.model == GustModelKind::none) {
     for (int i = 0; i < n_parafoils_; ++i) out[i].setZero();
+    return;
+  }
+  if (p_.field == GustField::correlated) {
+    // The field along each path one sample interval late, linearly between samples.
+    const int n = n_parafoils_;
+    const int phase = static_cast<int>(calls_ % sample_steps_);
+    if (phase == 0) sample_field(t_s, pos_m, height_agl_m);
+    ++calls_;
+    const double f = static_cast<double>(phase) / sample_steps_;
+    const double *a = sample_prev_.data(), *b = sample_next_.data();
+    for (int i = 0; i < n; ++i) {
+      out[i] = Vec2(a[i] + f * (b[i] - a[i]), a[n + i] + f * (b[n + i] - a[n + i]));
+      out_z[i] = a[2 * n + i] + f * (b[2 * n + i] - a[2 * n + i]);
+    }
     return;
   }
   const bool shared = p_.field == GustField::shared;

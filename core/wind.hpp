@@ -6,6 +6,7 @@
 
 #include <vector>
 
+#include "core/lanes.hpp"
 #include "core/random.hpp"
 #include "core/scenario.hpp"
 
@@ -31,22 +32,63 @@ class MeanWindField {
 struct DrydenScales {
   double length_u_m = 0.0;   ///< L_u = L_v
   double sigma_u_mps = 0.0;  ///< σ_u = σ_v
+  double sigma_w_mps = 0.0;  ///< σ_w (vertical)
 };
-/// Below 1000 ft the low-altitude formulas, above 2000 ft L = 1750 ft and the
-/// configured σ, linear in between. Heights below 10 ft are treated as 10 ft.
+/// Below 1000 ft the low-altitude formulas (σ_w = 0.1 W20), above 2000 ft
+/// L = 1750 ft and the configured σ for every component, linear in between.
+/// Heights below 10 ft are treated as 10 ft.
 DrydenScales dryden_scales(const GustParams& g, double height_agl_m);
+
+/// The Dryden energy spectrum's share of the variance in wavenumbers below
+/// k_max [rad/m] for length scale L [m]: E(k) = (8/π) σ² L (kL)⁴/(1 + (kL)²)³
+/// integrates to (16/3π)(3θ/8 − sin 2θ/4 + sin 4θ/32) · (3σ²/2), θ = atan(k_max L).
+double dryden_spectrum_fraction(double k_max_rad_m, double length_m);
+
+/// One run's frozen turbulence (docs/model.md §9): an isotropic,
+/// divergence-free field of unit σ per component and the Dryden energy
+/// spectrum, as a sum of random Fourier modes (Kraichnan's method): wavenumbers
+/// stratified over the spectrum up to 2π/λ_min, directions uniform on the
+/// sphere, amplitudes normal and perpendicular to the wavevector. Its
+/// covariance over realisations is the Dryden tensor: longitudinal
+/// correlation e^{−r/L}, transverse (1 − r/2L) e^{−r/L}, less the eddies
+/// shorter than λ_min. Positions are in the frame the field is frozen in.
+class CorrelatedField {
+ public:
+  CorrelatedField() = default;
+  CorrelatedField(const GustParams& params, Engine& engine);
+
+  /// The unit-σ velocity (u, v, w) at n points at time t_s [s] (the modes'
+  /// own decorrelation), written to u, v, w.
+  void sample(const lanes::Kernels& kernels, double t_s, int n, const double* x_m, const double* y_m,
+              const double* z_m, double* u, double* v, double* w) const;
+
+  int modes() const { return n_modes_; }
+  /// Each component's variance over realisations (the share of the spectrum kept).
+  double variance() const { return variance_; }
+
+ private:
+  int n_modes_ = 0, n_padded_ = 0;
+  double variance_ = 0.0;
+  std::vector<double> data_;  ///< ten columns of n_padded_: k_x, k_y, k_z, ω, a_x, a_y, a_z, b_x, b_y, b_z
+};
 
 /// Generates the gust of every parafoil, one call per time step.
 class GustGenerator {
  public:
   /// @param mean_toward_rad Dryden's longitudinal axis (the mean wind direction).
+  /// @param advect_mps the velocity a `correlated` field moves with (the mean wind at release height).
   GustGenerator(const GustParams& params, int n_parafoils, std::uint64_t campaign_seed,
-                std::uint64_t run_index, double mean_toward_rad, double dt_s);
+                std::uint64_t run_index, double mean_toward_rad, double dt_s, Vec2 advect_mps = Vec2::Zero(),
+                const lanes::Kernels* kernels = nullptr);
 
   /// Advances to time t_s (called with t = 0, Δt, 2Δt, … in order) and writes
-  /// the horizontal gust of each parafoil to `out` [m/s]. `height_agl_m` gives
-  /// each parafoil's height (Dryden's scales; a shared field uses parafoil 0's).
-  void advance(double t_s, const double* height_agl_m, Vec2* out);
+  /// the horizontal gust of each parafoil to `out` [m/s] and the vertical one
+  /// to `out_z` [m/s] (zero but for a `correlated` field). `height_agl_m`
+  /// gives each parafoil's height (Dryden's scales; a shared series uses
+  /// parafoil 0's), `pos_m` its position (a `correlated` field only).
+  void advance(double t_s, const Vec3* pos_m, const double* height_agl_m, Vec2* out, double* out_z);
+
+  const CorrelatedField& field() const { return field_; }
 
  private:
   struct Stream {
@@ -62,6 +104,8 @@ class GustGenerator {
     double z2 = 0.0;
   };
   Vec2 draw_knot(Stream& s);
+  /// Samples the field at every parafoil into sample_next_ (the old one to sample_prev_).
+  void sample_field(double t_s, const Vec3* pos_m, const double* height_agl_m);
   Vec2 step_paper(Stream& s, double t_s);
   Vec2 step_dryden(Stream& s, double height_agl_m);
 
@@ -71,6 +115,14 @@ class GustGenerator {
   Vec2 axis_v_;
   std::vector<Stream> streams_;
   int n_parafoils_;
+  Vec2 advect_mps_ = Vec2::Zero();
+  const lanes::Kernels* kernels_ = nullptr;
+  CorrelatedField field_;
+  int sample_steps_ = 1;      ///< steps between samples of the field
+  std::int64_t calls_ = 0;
+  std::vector<double> scratch_;  ///< six columns of n_parafoils: x, y, z, u, v, w
+  /// The last two samples, three columns (x, y, z gust, scaled) of n_parafoils each.
+  std::vector<double> sample_prev_, sample_next_;
 };
 
 }  // namespace pfmc

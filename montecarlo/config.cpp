@@ -71,9 +71,10 @@ bool is_gust_level(const std::string& level) {
 }
 
 void apply_gust_level(GustParams& g, const std::string& level) {
-  // paper: the mean gust speeds of the paper's Fig. 13–14. dryden: MIL-F-8785C
-  // light (W20 = 15 kt) and severe (W20 = 45 kt) at low altitude, σ ≈ 2 and
-  // 6 m/s above 2000 ft (docs/model.md §9).
+  // paper: the mean gust speeds of the paper's Fig. 13–14, 2 and 5 m/s.
+  // dryden: the same mean horizontal gust speed above 2000 ft (σ = mean/√(π/2)
+  // for a normal gust, 1.6 and 4.0 m/s), and MIL-F-8785C light (W20 = 15 kt)
+  // and severe (W20 = 45 kt) turbulence below 1000 ft (docs/model.md §9).
   const bool strong = level == "strong";
   if (level == "none") {
     g.paper_mean_speed_mps = 0.0;
@@ -83,7 +84,7 @@ void apply_gust_level(GustParams& g, const std::string& level) {
   }
   g.paper_mean_speed_mps = strong ? 5.0 : 2.0;
   g.dryden_w20_mps = strong ? 45.0 * 0.514444 : 15.0 * 0.514444;
-  g.dryden_sigma_high_mps = strong ? 6.0 : 2.0;
+  g.dryden_sigma_high_mps = strong ? 4.0 : 1.6;
 }
 
 namespace {
@@ -218,10 +219,24 @@ Scenario parse_scenario(const json& j, const std::string& file) {
       if (w.contains("gusts")) {
         const json& g = w["gusts"];
         if (rd.object(g, "/wind/gusts", {"model", "level", "field", "mean_speed_mps", "knot_interval_s", "speed_spread",
-                                         "direction_step_deg", "w20_mps", "sigma_high_mps", "sweep_speed_mps"})) {
+                                         "direction_step_deg", "w20_mps", "sigma_high_mps", "sweep_speed_mps", "modes",
+                                         "length_m", "min_wavelength_m", "eddy_speed_mps",
+                                         "sample_interval_s"})) {
           sc.gusts.model = rd.named(g, "model", "/wind/gusts", GustModelKind::paper, kGustModels);
           gust_level = rd.choice(g, "level", "/wind/gusts", "none", {"none", "mild", "strong"});
-          sc.gusts.field = rd.named(g, "field", "/wind/gusts", GustField::shared, kGustFields);
+          // Dryden turbulence is a field in space by default; the paper's series is one gust for all.
+          sc.gusts.field = rd.named(g, "field", "/wind/gusts",
+                                    sc.gusts.model == GustModelKind::dryden ? GustField::correlated : GustField::shared,
+                                    kGustFields);
+          if (sc.gusts.field == GustField::correlated && sc.gusts.model != GustModelKind::dryden)
+            rd.fail("/wind/gusts/field", "shared or independent for model " + std::string(name_of(kGustModels, sc.gusts.model)) +
+                                             " (a correlated field has the Dryden spectrum: model dryden)",
+                    "correlated");
+          sc.gusts.field_modes = rd.integer(g, "modes", "/wind/gusts", sc.gusts.field_modes, 8, 1024);
+          sc.gusts.field_length_m = rd.number(g, "length_m", "/wind/gusts", sc.gusts.field_length_m, {1.0, 1e5});
+          sc.gusts.field_min_wavelength_m = rd.number(g, "min_wavelength_m", "/wind/gusts", sc.gusts.field_min_wavelength_m, {0.5, 1e5});
+          sc.gusts.field_eddy_speed_mps = rd.number(g, "eddy_speed_mps", "/wind/gusts", sc.gusts.field_eddy_speed_mps, {0.0, 20.0});
+          sc.gusts.field_sample_interval_s = rd.number(g, "sample_interval_s", "/wind/gusts", sc.gusts.field_sample_interval_s, {0.0, 10.0, true, false});
           apply_gust_level(sc.gusts, gust_level);
           sc.gusts.paper_mean_speed_mps = rd.number(g, "mean_speed_mps", "/wind/gusts", sc.gusts.paper_mean_speed_mps, {0.0, 30.0});
           sc.gusts.paper_knot_interval_s = rd.number(g, "knot_interval_s", "/wind/gusts", sc.gusts.paper_knot_interval_s, kPositive);

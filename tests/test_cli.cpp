@@ -126,26 +126,24 @@ TEST(CliValidate, MissingFileAndBrokenJsonExitTwo) {
   EXPECT_NE(syntax.err.find("valid JSON"), std::string::npos) << syntax.err;
 }
 
-TEST(CliSimulate, EveryRowOfTheTrajectoryIsOneInstant_Eq1) {
-  // Eq. 1 read back from the file: from a row's position, heading, flight-path
-  // angle, airspeed and wind, one step of ẋ = V cos γ cos ψ + w_x,
-  // ẏ = V cos γ sin ψ + w_y, ż = V sin γ gives the next row's position. In
-  // strong Dryden gusts the wind changes by metres per second from step to
-  // step, so a row that paired one step's state with another's wind misses
-  // by that much; the file's rounding (1 mm, 0.001°, 1 mm/s) allows 0.05 m/s.
+/// The largest miss of Eq. 1 read back from `field`'s trajectory.csv: from a
+/// row's position, heading, flight-path angle, airspeed and wind, one step of
+/// ẋ = V cos γ cos ψ + w_x, ẏ = V cos γ sin ψ + w_y, ż = V sin γ + w_z gives
+/// the next row's position. `steps` gets how many steps were checked.
+double eq1_miss_mps(const std::string& field, int& steps) {
   const fs::path d = scratch();
   std::ifstream f(kPaper);
   json j = json::parse(f);
-  j["wind"]["gusts"] = {{"model", "dryden"}, {"level", "strong"}, {"field", "independent"}};
+  j["wind"]["gusts"] = {{"model", "dryden"}, {"level", "strong"}, {"field", field}};
   j["wind"]["mean"] = {{"speed_mps", 4.0}, {"toward_deg", 30.0}};
   const fs::path sc = write(d, "dryden.json", j.dump());
   const Result r = run("simulate " + sc.string() + " --seed 5 --out " + (d / "out").string(), d);
-  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.code, 0) << r.err;
   std::istringstream csv(slurp(d / "out/trajectory.csv"));
   std::string line;
   std::getline(csv, line);  // header
   struct Row {
-    double t, x, y, z, psi, gamma, v, wx, wy;
+    double t, x, y, z, psi, gamma, v, wx, wy, wz;
     bool landed;
   };
   std::map<int, std::vector<Row>> rows;
@@ -153,30 +151,43 @@ TEST(CliSimulate, EveryRowOfTheTrajectoryIsOneInstant_Eq1) {
     std::vector<std::string> c;
     std::stringstream ls(line);
     for (std::string cell; std::getline(ls, cell, ',');) c.push_back(cell);
-    ASSERT_EQ(c.size(), 20u) << line;
+    EXPECT_EQ(c.size(), 21u) << line;
+    if (c.size() != 21u) return 1e9;
     const double deg = 3.14159265358979324 / 180.0;
     rows[std::stoi(c[1])].push_back({std::stod(c[0]), std::stod(c[2]), std::stod(c[3]), std::stod(c[4]),
                                      std::stod(c[6]) * deg, std::stod(c[7]) * deg, std::stod(c[8]), std::stod(c[10]),
-                                     std::stod(c[11]), c[19] == "landed"});
+                                     std::stod(c[11]), std::stod(c[12]), c[20] == "landed"});
   }
-  ASSERT_EQ(rows.size(), 6u);
+  EXPECT_EQ(rows.size(), 6u);
   double worst = 0.0;
-  int pairs = 0;
+  steps = 0;
   for (const auto& [i, rs] : rows)
     for (std::size_t k = 0; k + 1 < rs.size(); ++k) {
       const Row &a = rs[k], &b = rs[k + 1];
       if (b.landed) continue;  // the touchdown row is interpolated within the step
       const double dt = b.t - a.t;
-      ASSERT_NEAR(dt, 0.1, 1e-9);
+      EXPECT_NEAR(dt, 0.1, 1e-9);
       const double vx = a.v * std::cos(a.gamma) * std::cos(a.psi) + a.wx;
       const double vy = a.v * std::cos(a.gamma) * std::sin(a.psi) + a.wy;
-      const double vz = a.v * std::sin(a.gamma);
+      const double vz = a.v * std::sin(a.gamma) + a.wz;
       worst = std::max({worst, std::fabs((b.x - a.x) / dt - vx), std::fabs((b.y - a.y) / dt - vy),
                         std::fabs((b.z - a.z) / dt - vz)});
-      ++pairs;
+      ++steps;
     }
-  EXPECT_GT(pairs, 10000);
-  EXPECT_LT(worst, 0.05) << "m/s, the largest miss of Eq. 1 over " << pairs << " steps";
+  return worst;
+}
+
+TEST(CliSimulate, EveryRowOfTheTrajectoryIsOneInstant_Eq1) {
+  // In strong Dryden gusts the wind changes by metres per second from step to
+  // step, so a row that paired one step's state with another's wind misses
+  // by that much; the file's rounding (1 mm, 0.001°, 1 mm/s) allows 0.05 m/s.
+  // The correlated field has a vertical gust, which the z column must carry.
+  for (const char* field : {"independent", "correlated"}) {
+    int steps = 0;
+    const double worst = eq1_miss_mps(field, steps);
+    EXPECT_GT(steps, 10000) << field;
+    EXPECT_LT(worst, 0.05) << field << ": m/s, the largest miss of Eq. 1 over " << steps << " steps";
+  }
 }
 
 TEST(CliSimulate, WritesTrajectoryAndSummaryWithTheContractColumnsAndKeys) {
@@ -186,7 +197,7 @@ TEST(CliSimulate, WritesTrajectoryAndSummaryWithTheContractColumnsAndKeys) {
   const std::string csv = slurp(d / "out/trajectory.csv");
   const std::string header = csv.substr(0, csv.find('\n'));
   EXPECT_EQ(header,
-            "t_s,parafoil,x_m,y_m,z_m,terrain_m,heading_deg,gamma_deg,airspeed_mps,bank_deg,wind_x_mps,wind_y_mps,"
+            "t_s,parafoil,x_m,y_m,z_m,terrain_m,heading_deg,gamma_deg,airspeed_mps,bank_deg,wind_x_mps,wind_y_mps,wind_z_mps,"
             "vt_x,vt_y,vp_x,vp_y,vg_x,vg_y,formation_error_m,phase");
   const json s = json::parse(slurp(d / "out/summary.json"));
   for (const char* k : {"status", "min_separation_m", "min_separation_pair", "min_separation_time_s", "collision_events",

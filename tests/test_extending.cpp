@@ -16,6 +16,10 @@
 
 namespace {
 
+/// Where the series models write their (zero) vertical gust.
+double unused_z[64];
+
+
 using nlohmann::json;
 
 /// Three parafoils gliding east toward a 900 m peak in the way, 3 m/s of wind.
@@ -42,7 +46,9 @@ double gust_spread_mps(const pfmc::GustParams& g, std::vector<double>* series) {
   double sum = 0.0, sum_sq = 0.0;
   const int steps = 2000;
   for (int k = 0; k < steps; ++k) {
-    gen.advance(0.1 * k, heights, out);
+    // Flying east at 12 m/s, 60 m apart (a correlated field samples where each one is).
+    const pfmc::Vec3 pos[3] = {{1.2 * k, 0.0, 1000.0}, {1.2 * k - 60.0, 60.0, 1000.0}, {1.2 * k - 60.0, -60.0, 1000.0}};
+    gen.advance(0.1 * k, pos, heights, out, unused_z);
     series->push_back(out[0].x());
     sum += out[0].x();
     sum_sq += out[0].x() * out[0].x();

@@ -16,6 +16,10 @@
 
 namespace {
 
+/// Where the series models write their (zero) vertical gust.
+double unused_z[64];
+
+
 using pfmc::GustGenerator;
 using pfmc::GustParams;
 using pfmc::MeanWind;
@@ -156,7 +160,7 @@ TEST(Gusts, NoneModelGivesZero_Sec8) {
   const double h[3] = {500.0, 500.0, 500.0};
   Vec2 out[3] = {Vec2(1.0, 1.0), Vec2(2.0, 2.0), Vec2(3.0, 3.0)};
   for (int k = 0; k < 100; ++k) {
-    gen.advance(k * 0.1, h, out);
+    gen.advance(k * 0.1, nullptr, h, out, unused_z);
     for (const Vec2& v : out) {
       EXPECT_EQ(v.x(), 0.0);
       EXPECT_EQ(v.y(), 0.0);
@@ -180,7 +184,7 @@ TEST(Gusts, PaperMeanSpeedNearConfiguredMean_Sec8_Fig13) {
   double sum = 0.0;
   const int n = 200000;
   for (int k = 0; k < n; ++k) {
-    gen.advance(k * 0.1, h, out);
+    gen.advance(k * 0.1, nullptr, h, out, unused_z);
     sum += out[0].norm();
   }
   const double avg = sum / n;
@@ -195,8 +199,8 @@ TEST(Gusts, PaperGustsScaleExactlyWithMean_Sec8_Fig13) {
   Vec2 a[1], b[1];
   double max_speed = 0.0;
   for (int k = 0; k < 5000; ++k) {
-    g2.advance(k * 0.1, h, a);
-    g5.advance(k * 0.1, h, b);
+    g2.advance(k * 0.1, nullptr, h, a, unused_z);
+    g5.advance(k * 0.1, nullptr, h, b, unused_z);
     EXPECT_NEAR(b[0].x(), 2.5 * a[0].x(), 1e-12 * (1.0 + std::abs(b[0].x()))) << k;
     EXPECT_NEAR(b[0].y(), 2.5 * a[0].y(), 1e-12 * (1.0 + std::abs(b[0].y()))) << k;
     max_speed = std::max(max_speed, a[0].norm());
@@ -211,8 +215,8 @@ TEST(Gusts, DrydenGustsScaleExactlyWithSigma_Sec8) {
   const double h[1] = {3000.0 * kFt};
   Vec2 a[1], b[1];
   for (int k = 0; k < 5000; ++k) {
-    g2.advance(k * 0.1, h, a);
-    g5.advance(k * 0.1, h, b);
+    g2.advance(k * 0.1, nullptr, h, a, unused_z);
+    g5.advance(k * 0.1, nullptr, h, b, unused_z);
     EXPECT_NEAR(b[0].x(), 2.5 * a[0].x(), 1e-12 * (1.0 + std::abs(b[0].x()))) << k;
     EXPECT_NEAR(b[0].y(), 2.5 * a[0].y(), 1e-12 * (1.0 + std::abs(b[0].y()))) << k;
   }
@@ -231,8 +235,8 @@ TEST(Gusts, SharedFieldEqualIndependentFieldDifferent_Sec8) {
     Vec2 s[3], d[3];
     int differing = 0;
     for (int k = 0; k < 1000; ++k) {
-      shared.advance(k * 0.1, h, s);
-      indep.advance(k * 0.1, h, d);
+      shared.advance(k * 0.1, nullptr, h, s, unused_z);
+      indep.advance(k * 0.1, nullptr, h, d, unused_z);
       EXPECT_EQ(s[0], s[1]);
       EXPECT_EQ(s[0], s[2]);
       if ((d[0] - d[1]).norm() > 1e-6 && (d[0] - d[2]).norm() > 1e-6 && (d[1] - d[2]).norm() > 1e-6) ++differing;
@@ -280,7 +284,7 @@ TEST(Gusts, DrydenVarianceAndAutocorrelationAt3000ft_Sec8) {
   v.ring.assign(lag, 0.0);
   Vec2 out[1];
   for (long k = 0; k < n; ++k) {
-    gen.advance(static_cast<double>(k) * dt, h, out);
+    gen.advance(static_cast<double>(k) * dt, nullptr, h, out, unused_z);
     u.add(k, lag, n, out[0].dot(axis_u));
     v.add(k, lag, n, out[0].dot(axis_v));
   }
