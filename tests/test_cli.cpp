@@ -326,7 +326,7 @@ TEST(CliSimulate, EveryFormationSizeWritesTheSameBytesOnEveryInstructionSet) {
 // The scenario options the paper scenario does not use take other branches
 // of the step loop and its kernels (the leader's homing traction and glide
 // slope, the wind estimate's filter and mean, log shear, independent Dryden
-// gusts, APF guidance). Every instruction set must write the same bytes.
+// gusts, the correlated field's mode sums, APF guidance). Every instruction set must write the same bytes.
 TEST(CliSimulate, ScenarioOptionsWriteTheSameBytesOnEveryInstructionSet) {
   const fs::path d = scratch();
   const json paper = json::parse(slurp(kPaper));
@@ -336,6 +336,7 @@ TEST(CliSimulate, ScenarioOptionsWriteTheSameBytesOnEveryInstructionSet) {
       {"lowpass", {{"/wind/estimate", "lowpass"}, {"/wind/mean", mean_wind}}},
       {"mean", {{"/wind/estimate", "mean"}, {"/wind/mean", mean_wind}}},
       {"dryden", {{"/wind/gusts/model", "dryden"}, {"/wind/gusts/field", "independent"}}},
+      {"correlated", {{"/wind/gusts/model", "dryden"}, {"/wind/gusts/field", "correlated"}, {"/wind/mean", mean_wind}}},
       {"apf", {{"/svv/mode", "apf"}, {"/energy/mode", "homing"}}},
   };
   for (const auto& [name, changes] : variants) {
