@@ -53,6 +53,7 @@ void BM_PaperRunCorrelatedFieldOn(benchmark::State& state) {
   pfmc::Scenario sc = paper("strong");
   sc.gusts.model = pfmc::GustModelKind::dryden;
   sc.gusts.field = pfmc::GustField::correlated;
+  sc.wind_estimate = pfmc::WindEstimate::sensed;
   if (const auto* k = kernels_arg(state)) run(state, sc, k->isa);
 }
 

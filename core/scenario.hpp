@@ -73,7 +73,7 @@ struct ReleaseState {
 
 enum class GustModelKind { none, paper, dryden };
 enum class GustField { shared, independent, correlated };
-enum class WindEstimate { truth, mean, lowpass };
+enum class WindEstimate { truth, mean, lowpass, sensed };
 enum class ShearModel { none, log };
 
 /// Gust settings. Intensity is one scale factor on a unit-intensity process so
@@ -105,6 +105,20 @@ struct GustParams {
   /// (0: frozen). A fixed figure, not the level's σ, so that two levels of a
   /// run differ only in scale.
   double field_eddy_speed_mps = 1.6;
+};
+
+/// What a guidance unit measures to estimate the wind (`sensed`, docs/model.md
+/// §9): the wind is its GPS ground velocity less its air velocity from
+/// airspeed and heading, low-passed. Noise is drawn from the `sensors`
+/// stream; the figures are pfmc's assumptions for a small autonomous
+/// parafoil's GPS receiver, pitot probe and magnetometer.
+struct SensorParams {
+  double interval_s = 0.2;             ///< one measurement every this [s] (5 Hz GPS)
+  double gps_velocity_sd_mps = 0.1;    ///< GPS ground-velocity noise per axis [m/s]
+  double gps_latency_s = 0.2;          ///< GPS velocity age [s]
+  double airspeed_sd_mps = 0.3;        ///< airspeed noise [m/s]
+  double heading_sd_rad = 0.0174533;   ///< heading noise [rad] (1°)
+  double heading_bias_sd_rad = 0.0349066;  ///< heading bias, one draw per parafoil and run [rad] (2°)
 };
 
 /// Mean wind (horizontal), optionally with a logarithmic shear profile.
@@ -233,7 +247,8 @@ inline constexpr Named<GustModelKind> kGustModels[] = {
 inline constexpr Named<GustField> kGustFields[] = {
     {"shared", GustField::shared}, {"independent", GustField::independent}, {"correlated", GustField::correlated}};
 inline constexpr Named<WindEstimate> kWindEstimates[] = {
-    {"truth", WindEstimate::truth}, {"mean", WindEstimate::mean}, {"lowpass", WindEstimate::lowpass}};
+    {"truth", WindEstimate::truth}, {"mean", WindEstimate::mean}, {"lowpass", WindEstimate::lowpass},
+    {"sensed", WindEstimate::sensed}};
 inline constexpr Named<GuidanceMode> kGuidanceModes[] = {{"svv", GuidanceMode::svv}, {"apf", GuidanceMode::apf}};
 inline constexpr Named<EscapeSide> kEscapeSides[] = {{"paper", EscapeSide::paper}, {"kept", EscapeSide::kept}};
 inline constexpr Named<EnergyMode> kEnergyModes[] = {{"homing", EnergyMode::homing},
@@ -261,7 +276,8 @@ struct Scenario {
   EnergyParams energy;
   GustParams gusts;
   WindEstimate wind_estimate = WindEstimate::truth;
-  double wind_estimate_tau_s = 5.0;         ///< low-pass time constant for `lowpass`
+  double wind_estimate_tau_s = 5.0;         ///< low-pass time constant for `lowpass` and `sensed`
+  SensorParams sensors;
   double dt_s = 0.1;
   double time_limit_s = 1500.0;
   double collision_distance_m = 8.0;

@@ -71,6 +71,7 @@ void validate(const Scenario& sc, const RunInputs& in) {
   p.positive(sc.dt_s, "scenario.dt_s");
   p.positive(sc.time_limit_s, "scenario.time_limit_s");
   p.positive(sc.wind_estimate_tau_s, "scenario.wind_estimate_tau_s");
+  if (sc.wind_estimate == WindEstimate::sensed) p.positive(sc.sensors.interval_s, "scenario.sensors.interval_s");
   p.positive(sc.energy.planning_glide_ratio, "scenario.energy.planning_glide_ratio");
   p.positive(sc.energy.loiter_radius_m, "scenario.energy.loiter_radius_m");
   p.positive(sc.energy.final_turn_radius_m, "scenario.energy.final_turn_radius_m");

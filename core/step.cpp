@@ -5,6 +5,9 @@
 #include <cstddef>
 #include <numbers>
 
+#include <boost/random/normal_distribution.hpp>
+
+#include "core/fastmath.hpp"
 #include "core/vehicle.hpp"
 
 namespace pfmc {
@@ -286,6 +289,9 @@ Model compile_model(const Scenario& sc, const RunInputs& in, lanes::Isa isa, Pai
                                     sc.svv.buffer_m);
   m.first_phase = first_leader_phase(sc.energy);
   m.est_gain = 1.0 - std::exp(-m.dt_s / sc.wind_estimate_tau_s);
+  m.sensor_steps = std::max(1, static_cast<int>(std::lround(sc.sensors.interval_s / m.dt_s)));
+  m.gps_delay_steps = std::max(0, static_cast<int>(std::lround(sc.sensors.gps_latency_s / m.dt_s)));
+  m.sensor_gain = 1.0 - std::exp(-m.sensor_steps * m.dt_s / sc.wind_estimate_tau_s);
   m.cos_ref_step = std::cos(F.ref_turn_rate_rad_s * m.dt_s);
   m.sin_ref_step = std::sin(F.ref_turn_rate_rad_s * m.dt_s);
   m.sep_full_sq_m2 = F.separation_full_m * F.separation_full_m;
@@ -328,6 +334,14 @@ State initial_state(const Model& m) {
   for (auto* a : {&s.vz_mps, &s.gust_z_mps, &s.height_agl_m, &s.height_above_aim_m, &s.avoid_w, &s.nearest_sq_m2,
                   &s.tan_gamma_cmd})
     a->assign(n, 0.0);
+  if (sc.wind_estimate == WindEstimate::sensed) {
+    boost::random::normal_distribution<double> n01;
+    for (int i = 0; i < n; ++i) {
+      s.sensor_engine.push_back(make_engine(in.campaign_seed, in.run_index, StreamTag::sensors, static_cast<std::uint32_t>(i)));
+      s.heading_bias_rad.push_back(sc.sensors.heading_bias_sd_rad * n01(s.sensor_engine.back()));
+    }
+    s.gps_ring_mps.assign(static_cast<std::size_t>(n) * (m.gps_delay_steps + 1), Vec2::Zero());
+  }
   s.terrain_skip_m.assign(n, -1.0);
   s.terrain_skip_slope.assign(n, 0.0);
   s.terrain_skip_reach_m.assign(n, -1.0);
@@ -405,6 +419,27 @@ bool begin_step(const Model& m, State& s) {
   return !(s.n_airborne == 0 || s.failed) && s.t_s < m.sc.time_limit_s;
 }
 
+namespace {
+/// One `sensed` wind measurement of parafoil i: its GPS ground velocity as
+/// it was gps_delay_steps ago, less its horizontal air velocity from
+/// airspeed and heading now, each with its noise (the heading's bias too).
+Vec2 sensed_wind_mps(const Model& m, State& s, int i) {
+  const SensorParams& p = m.sc.sensors;
+  const int ring = m.gps_delay_steps + 1;
+  // Before the ring fills, the first velocity it holds stands for the older ones.
+  const std::int64_t age = std::min<std::int64_t>(m.gps_delay_steps, s.k);
+  const Vec2 v_gps_true = age == 0 ? s.v_mps[i] : s.gps_ring_mps[static_cast<std::size_t>(i) * ring + (s.k - age) % ring];
+  boost::random::normal_distribution<double> n01;
+  Engine& e = s.sensor_engine[i];
+  const double ex = n01(e), ey = n01(e), ev = n01(e), epsi = n01(e);
+  const Vec2 v_gps = v_gps_true + p.gps_velocity_sd_mps * Vec2(ex, ey);
+  const double v_air_h = s.va_h_mps[i] + p.airspeed_sd_mps * ev;
+  double sp, cp;
+  fm::sincos(s.heading_rad[i] + s.heading_bias_rad[i] + p.heading_sd_rad * epsi, sp, cp);
+  return v_gps - v_air_h * Vec2(cp, sp);
+}
+}  // namespace
+
 void sense(const Model& m, State& s) {
   const int n = m.n;
   for (int i = 0; i < n; ++i) s.height_agl_m[i] = s.pos_m[i].z() - m.h0_m;
@@ -419,14 +454,19 @@ void sense(const Model& m, State& s) {
       s.x_m[i] = p.head<2>();
       const Vec2 w_mean = m.mean_wind.at(s.height_agl_m[i]);
       s.wind_mps[i] = w_mean + s.gust_mps[i];
-      switch (estimate) {
-        case WindEstimate::truth: s.wind_est_mps[i] = s.wind_mps[i]; break;
-        case WindEstimate::mean: s.wind_est_mps[i] = w_mean; break;
-        default: s.wind_est_mps[i] += m.est_gain * (s.wind_mps[i] - s.wind_est_mps[i]);
-      }
       const Vec3 va_i = air_velocity_of(s, i);
       s.v_mps[i] = va_i.head<2>() + s.wind_mps[i];
       s.vz_mps[i] = va_i.z() + s.gust_z_mps[i];
+      switch (estimate) {
+        case WindEstimate::truth: s.wind_est_mps[i] = s.wind_mps[i]; break;
+        case WindEstimate::mean: s.wind_est_mps[i] = w_mean; break;
+        case WindEstimate::lowpass: s.wind_est_mps[i] += m.est_gain * (s.wind_mps[i] - s.wind_est_mps[i]); break;
+        case WindEstimate::sensed:
+          if (s.k % m.sensor_steps == 0) s.wind_est_mps[i] += m.sensor_gain * (sensed_wind_mps(m, s, i) - s.wind_est_mps[i]);
+          break;
+      }
+      if (m.sc.wind_estimate == WindEstimate::sensed)  // after the measurement: the ring's slot k holds the oldest
+        s.gps_ring_mps[static_cast<std::size_t>(i) * (m.gps_delay_steps + 1) + s.k % (m.gps_delay_steps + 1)] = s.v_mps[i];
     }
     // The separation kernel's inputs, laid out a stage early: a vector load
     // spanning scalar stores still in flight waits for them (docs/performance.md).

@@ -72,6 +72,9 @@ struct Model {
   EnergyPlan plan;                 ///< the leader's, fixed at release from the forecast
   Phase first_phase = Phase::homing;
   double est_gain = 0.0;           ///< the low-pass wind estimate's gain per step
+  int sensor_steps = 1;            ///< `sensed`: steps between measurements
+  int gps_delay_steps = 0;         ///< `sensed`: the GPS velocity's age in steps
+  double sensor_gain = 0.0;        ///< `sensed`: the low-pass gain per measurement
   double cos_ref_step = 1.0, sin_ref_step = 0.0;  ///< v_d's largest turn in one step
   double sep_full_sq_m2 = 0.0, collision_sq_m2 = 0.0, near_miss_sq_m2 = 0.0;
   lanes::PairParams pair_params{};
@@ -97,6 +100,11 @@ struct State {
   std::vector<char> airborne;
   int n_airborne = 0;
   std::vector<Vec2> wind_est_mps;  ///< what guidance believes the wind is (a filter's state)
+  // `sensed` estimate: per parafoil its sensor noise stream, heading bias
+  // [rad] and the last gps_delay_steps + 1 ground velocities (a ring).
+  std::vector<Engine> sensor_engine;
+  std::vector<double> heading_bias_rad;
+  std::vector<Vec2> gps_ring_mps;
   GustGenerator gusts;
 
   // ---- guidance memory --------------------------------------------------

@@ -201,9 +201,10 @@ Scenario parse_scenario(const json& j, const std::string& file) {
 
   // Wind.
   std::string gust_level = "none";
+  sc.wind_estimate = WindEstimate::sensed;  // a scenario file's default: what a guidance unit can know
   if (j.contains("wind")) {
     const json& w = j["wind"];
-    if (rd.object(w, "/wind", {"mean", "gusts", "estimate", "estimate_tau_s"})) {
+    if (rd.object(w, "/wind", {"mean", "gusts", "estimate", "estimate_tau_s", "sensors"})) {
       if (w.contains("mean")) {
         const json& m = w["mean"];
         if (rd.object(m, "/wind/mean", {"speed_mps", "toward_deg", "shear", "roughness_m", "reference_height_m"})) {
@@ -247,8 +248,22 @@ Scenario parse_scenario(const json& j, const std::string& file) {
           sc.gusts.dryden_sweep_speed_mps = rd.number(g, "sweep_speed_mps", "/wind/gusts", sc.gusts.dryden_sweep_speed_mps, kPositive);
         }
       }
-      sc.wind_estimate = rd.named(w, "estimate", "/wind", WindEstimate::truth, kWindEstimates);
+      sc.wind_estimate = rd.named(w, "estimate", "/wind", WindEstimate::sensed, kWindEstimates);
       sc.wind_estimate_tau_s = rd.number(w, "estimate_tau_s", "/wind", sc.wind_estimate_tau_s, kPositive);
+      if (w.contains("sensors")) {
+        const json& s = w["sensors"];
+        SensorParams& p = sc.sensors;
+        if (rd.object(s, "/wind/sensors", {"interval_s", "gps_velocity_sd_mps", "gps_latency_s", "airspeed_sd_mps",
+                                           "heading_sd_deg", "heading_bias_sd_deg"})) {
+          p.interval_s = rd.number(s, "interval_s", "/wind/sensors", p.interval_s, {0.0, 10.0, true, false});
+          p.gps_velocity_sd_mps = rd.number(s, "gps_velocity_sd_mps", "/wind/sensors", p.gps_velocity_sd_mps, {0.0, 10.0});
+          p.gps_latency_s = rd.number(s, "gps_latency_s", "/wind/sensors", p.gps_latency_s, {0.0, 5.0});
+          p.airspeed_sd_mps = rd.number(s, "airspeed_sd_mps", "/wind/sensors", p.airspeed_sd_mps, {0.0, 10.0});
+          p.heading_sd_rad = rd.number(s, "heading_sd_deg", "/wind/sensors", p.heading_sd_rad / kDeg, {0.0, 45.0}) * kDeg;
+          p.heading_bias_sd_rad =
+              rd.number(s, "heading_bias_sd_deg", "/wind/sensors", p.heading_bias_sd_rad / kDeg, {0.0, 45.0}) * kDeg;
+        }
+      }
     }
   }
 
