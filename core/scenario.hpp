@@ -101,6 +101,7 @@ struct GustParams {
   /// Each parafoil samples the field this often [s]; in between its gust is
   /// interpolated linearly, one interval late.
   double field_sample_interval_s = 1.0;
+  bool field_vertical = true;  ///< false: the field's vertical component is left out
   /// Random-sweeping decorrelation speed [m/s]: mode k changes at k·this
   /// (0: frozen). A fixed figure, not the level's σ, so that two levels of a
   /// run differ only in scale.

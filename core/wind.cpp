@@ -257,7 +257,7 @@ void GustGenerator::sample_field(double t_s, const Vec3* pos_m, const double* he
     }
     g[i] = su * u[i];
     g[n + i] = su * v[i];
-    g[2 * n + i] = sw * w[i];
+    g[2 * n + i] = p_.field_vertical ? sw * w[i] : 0.0;
   }
   if (calls_ == 0) sample_prev_ = sample_next_;  // the first interval holds the first sample
 }

@@ -96,6 +96,31 @@ TEST(Seeding, SameBytesForOneAndTwoThreadsAndForAResumedSplit) {
   EXPECT_TRUE(report_without_execution(d / "split") == report_without_execution(d / "t1"));
 }
 
+TEST(Seeding, TheRobustnessCampaignWritesTheSameBytesForOneAndTwoThreads_Sec8) {
+  // The shipped robustness study: correlated field, vertical gusts, sensed
+  // wind, terrain families; 16 runs of each case.
+  const fs::path d = scratch();
+  const std::string cfg = std::string(PFMC_SOURCE_DIR) + "/configs/campaign_robustness.json";
+  // Strong turbulence strikes terrain in a few runs; 16 runs may exceed the
+  // campaign's 5 % failure budget (exit 3, every record written).
+  int codes[2];
+  for (int k = 0; k < 2; ++k) {
+    const std::string t = k == 0 ? "1" : "2";
+    codes[k] = run("campaign " + cfg + " --runs 16 --no-figures --threads " + t + " --out " + (d / t).string(), d);
+    ASSERT_TRUE(codes[k] == 0 || codes[k] == 3) << codes[k];
+  }
+  EXPECT_EQ(codes[0], codes[1]);
+  const std::string ref = slurp(d / "1/runs.jsonl");
+  EXPECT_EQ(std::count(ref.begin(), ref.end(), '\n'), 33);
+  EXPECT_EQ(slurp(d / "2/runs.jsonl"), ref);
+  EXPECT_TRUE(report_without_execution(d / "2") == report_without_execution(d / "1"));
+  // Strong turbulence moves the formation differently from mild: the records differ.
+  const std::vector<json> recs = records(d / "1");
+  int differ = 0;
+  for (std::size_t k = 0; k + 1 < recs.size(); k += 2) differ += recs[k]["min_separation_m"] != recs[k + 1]["min_separation_m"];
+  EXPECT_GT(differ, 12);
+}
+
 TEST(Seeding, SameBytesOnEveryInstructionSetOfTheStepLoop) {
   const fs::path d = scratch();
   const fs::path cfg = write_campaign(d, small_campaign(9, 16));
