@@ -357,6 +357,34 @@ TEST(LandingInWind, TheLeaderLandsWithin5mInASteadyKnownWindFromAnyDirection_Sec
   std::cout << "largest leader landing error: " << worst << " m\n";
 }
 
+TEST(LandingInWind, TheFollowersLandAsThePatternInASteadyKnownWindUpTo4mps_Sec7) {
+  // The same flights: each follower touches down nearer its own aim point than
+  // any other's (the aims are at least 60 m apart, so under 30 m of it).
+  // Measured worst: 15.9 m up to 4 m/s. At 5 m/s toward 135° (a headwind on the
+  // final leg) the outer followers fall behind in the final turn and land
+  // 16–35 m short, which this test leaves out (docs/model.md §12).
+  std::ifstream f(std::string(PFMC_SOURCE_DIR) + "/configs/open_ground.json");
+  json j = json::parse(f);
+  double worst = 0.0;
+  for (double w : {0.0, 1.0, 2.0, 3.0, 4.0})
+    for (int k = 0; k < 8; ++k) {
+      j["wind"]["mean"] = {{"speed_mps", w}, {"toward_deg", 45.0 * k}};
+      const pfmc::Scenario sc = parse(j);
+      const pfmc::RunResult r = pfmc::simulate(sc, pfmc::nominal_inputs(sc, 1));
+      ASSERT_EQ(r.status, pfmc::RunStatus::landed) << w << " m/s toward " << 45 * k << "°";
+      const auto& aims = sc.formation.landing_offsets_m;
+      for (int i = 1; i < sc.n_parafoils; ++i) {
+        const pfmc::Vec2 td = r.touchdown_m[i].head<2>() - sc.target_m.head<2>();
+        const double own = (td - aims[i]).norm();
+        for (int q = 0; q < sc.n_parafoils; ++q)
+          if (q != i) EXPECT_LT(own, (td - aims[q]).norm()) << "parafoil " << i << ", " << w << " m/s toward " << 45 * k << "°";
+        EXPECT_LT(own, 30.0) << "parafoil " << i << ", " << w << " m/s toward " << 45 * k << "°";
+        worst = std::max(worst, own);
+      }
+    }
+  std::cout << "largest follower landing error: " << worst << " m\n";
+}
+
 TEST(RunStatus, ARunNotLandedByTheTimeLimitIsATimeout) {
   json j = glide_scenario(20000.0, 1500.0);
   j["time_limit_s"] = 30.0;
