@@ -39,7 +39,13 @@ class Recorder final : public pfmc::StepObserver {
   std::vector<pfmc::Vec2> vp;
 };
 
-pfmc::Scenario parse(const json& j) { return pfmc::parse_scenario(j, "inline"); }
+/// These flights test guidance with the wind known exactly (the paper's
+/// premise), so an inline scenario that names no estimate gets `truth`
+/// rather than a scenario file's default, `sensed`.
+pfmc::Scenario parse(json j) {
+  if (!j.contains("wind") || !j["wind"].contains("estimate")) j["wind"]["estimate"] = "truth";
+  return pfmc::parse_scenario(j, "inline");
+}
 
 }  // namespace
 
