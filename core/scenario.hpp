@@ -223,7 +223,8 @@ struct EnergyParams {
   /// The pattern measures its glide over the ground: the loiter exit and the
   /// pattern's glide slope from each leg's ground speed in the plan's wind,
   /// and the top airspeed into a headwind when short (false: the path at the
-  /// planning glide through the air, as before).
+  /// planning glide through the air, as before); and a follower's distance
+  /// to go is at least its straight line to its own aim.
   bool ground_glide = true;
   double calm_wind_mps = 0.5;               ///< below this the final heading above is used
   double final_turn_radius_m = 60.0;        ///< radius of the half-circle final turn onto the final heading

@@ -789,8 +789,12 @@ void control(const Model& m, State& s) {
       s.tan_gamma_cmd[i] = glide_slope_command_tan(h_i, dist, gs, vh);
     } else {
       // Land when the leader lands: the leader's time to go, flown at this
-      // parafoil's own ground speed, is its distance to go.
-      s.tan_gamma_cmd[i] = glide_slope_command_tan(h_i, s_lead_ground * gs * inv_gs_lead, gs, vh);
+      // parafoil's own ground speed, is its distance to go; over the ground
+      // (energy.ground_glide) never less than the straight line to its own
+      // aim, which a follower fallen behind its slot still has to cover.
+      double dist = s_lead_ground * gs * inv_gs_lead;
+      if (sc.energy.ground_glide) dist = std::max(dist, (s.x_m[i] - m.aim_m[i]).norm());
+      s.tan_gamma_cmd[i] = glide_slope_command_tan(h_i, dist, gs, vh);
     }
     // En route, terrain ahead asks for height more than for the plan's
     // slope: the loiter burns what is left over.

@@ -363,16 +363,16 @@ TEST(LandingInWind, TheLeaderLandsWithin5mInASteadyKnownWindFromAnyDirection_Sec
   std::cout << "largest leader landing error: " << worst << " m\n";
 }
 
-TEST(LandingInWind, TheFollowersLandAsThePatternInASteadyKnownWindUpTo4mps_Sec7) {
+TEST(LandingInWind, TheFollowersLandAsThePatternInASteadyKnownWindFromAnyDirection_Sec7) {
   // The same flights: each follower touches down nearer its own aim point than
   // any other's (the aims are at least 60 m apart, so under 30 m of it).
-  // Measured worst: 15.9 m up to 4 m/s. At 5 m/s toward 135° (a headwind on the
-  // final leg) the outer followers fall behind in the final turn and land
-  // 16–35 m short, which this test leaves out (docs/model.md §12).
+  // Measured worst: 16.9 m. Before a follower that fell behind its slot held
+  // its height for the straight line to its aim, the outer followers landed
+  // 16–35 m short at 5 m/s toward 135° (a headwind on the final leg).
   std::ifstream f(std::string(PFMC_SOURCE_DIR) + "/configs/open_ground.json");
   json j = json::parse(f);
   double worst = 0.0;
-  for (double w : {0.0, 1.0, 2.0, 3.0, 4.0})
+  for (double w : {0.0, 1.0, 2.0, 3.0, 4.0, 5.0})
     for (int k = 0; k < 8; ++k) {
       j["wind"]["mean"] = {{"speed_mps", w}, {"toward_deg", 45.0 * k}};
       const pfmc::Scenario sc = parse(j);
