@@ -86,6 +86,16 @@ TEST(CliValidate, EveryKindOfBadInputExitsTwoAndNamesTheKey) {
       {"no parafoils", [](json& j) { j["parafoils"] = json::array(); }, "/parafoils"},
       {"gust spread out of range", [](json& j) { j["wind"]["gusts"]["speed_spread"] = 7.0; }, "/wind/gusts/speed_spread"},
       {"leader offset not zero", [](json& j) { j["formation"]["offsets_m"][0] = {3.0, 0.0}; }, "/formation/offsets_m/0"},
+      {"a correlated field of the paper's series",
+       [](json& j) { j["wind"]["gusts"] = {{"model", "paper"}, {"field", "correlated"}}; }, "/wind/gusts/field"},
+      {"a field of no modes", [](json& j) { j["wind"]["gusts"] = {{"model", "dryden"}, {"modes", 0}}; }, "/wind/gusts/modes"},
+      {"modes not a whole number", [](json& j) { j["wind"]["gusts"] = {{"model", "dryden"}, {"modes", 12.5}}; }, "/wind/gusts/modes"},
+      {"a zero sample interval",
+       [](json& j) { j["wind"]["gusts"] = {{"model", "dryden"}, {"sample_interval_s", 0.0}}; }, "/wind/gusts/sample_interval_s"},
+      {"a typo in the sensors", [](json& j) { j["wind"]["sensors"] = {{"gps_sd_mps", 0.1}}; }, "/wind/sensors/gps_sd_mps"},
+      {"a negative sensor noise",
+       [](json& j) { j["wind"]["sensors"] = {{"airspeed_sd_mps", -0.3}}; }, "/wind/sensors/airspeed_sd_mps"},
+      {"an unknown wind estimate", [](json& j) { j["wind"]["estimate"] = "oracle"; }, "/wind/estimate"},
   };
   ASSERT_GE(cases.size(), 10u);
   const fs::path d = scratch();
