@@ -345,49 +345,57 @@ TEST(Route, NoRouteWhereTheWayIsClear) {
   for (std::size_t k = 0; k < a.p.size(); ++k) ASSERT_EQ(a.p[k], b.p[k]) << "sample " << k;
 }
 
+/// configs/open_ground.json (the paper's formation over flat ground), no
+/// gusts, the wind known exactly: 0–5 m/s from eight directions, flown once.
+struct WindyLanding {
+  double speed_mps, toward_deg;
+  pfmc::Scenario sc;
+  pfmc::RunResult r;
+};
+const std::vector<WindyLanding>& windy_landings() {
+  static const std::vector<WindyLanding> flights = [] {
+    std::ifstream f(std::string(PFMC_SOURCE_DIR) + "/configs/open_ground.json");
+    json j = json::parse(f);
+    std::vector<WindyLanding> out;
+    for (double w : {0.0, 1.0, 2.0, 3.0, 4.0, 5.0})
+      for (int k = 0; k < 8; ++k) {
+        j["wind"]["mean"] = {{"speed_mps", w}, {"toward_deg", 45.0 * k}};
+        const pfmc::Scenario sc = parse(j);
+        out.push_back({w, 45.0 * k, sc, pfmc::simulate(sc, pfmc::nominal_inputs(sc, 1))});
+      }
+    return out;
+  }();
+  return flights;
+}
+
 TEST(LandingInWind, TheLeaderLandsWithin5mInASteadyKnownWindFromAnyDirection_Sec7) {
-  // configs/open_ground.json (the paper's formation over flat ground), no
-  // gusts, the wind known exactly: 0–5 m/s from eight directions.
-  std::ifstream f(std::string(PFMC_SOURCE_DIR) + "/configs/open_ground.json");
-  json j = json::parse(f);
   double worst = 0.0;
-  for (double w : {0.0, 1.0, 2.0, 3.0, 4.0, 5.0})
-    for (int k = 0; k < 8; ++k) {
-      j["wind"]["mean"] = {{"speed_mps", w}, {"toward_deg", 45.0 * k}};
-      const pfmc::Scenario sc = parse(j);
-      const pfmc::RunResult r = pfmc::simulate(sc, pfmc::nominal_inputs(sc, 1));
-      ASSERT_EQ(r.status, pfmc::RunStatus::landed) << w << " m/s toward " << 45 * k << "°";
-      EXPECT_LT(r.landing_error_m[0], 5.0) << w << " m/s toward " << 45 * k << "°";
-      worst = std::max(worst, r.landing_error_m[0]);
-    }
+  for (const WindyLanding& f : windy_landings()) {
+    ASSERT_EQ(f.r.status, pfmc::RunStatus::landed) << f.speed_mps << " m/s toward " << f.toward_deg << "°";
+    EXPECT_LT(f.r.landing_error_m[0], 5.0) << f.speed_mps << " m/s toward " << f.toward_deg << "°";
+    worst = std::max(worst, f.r.landing_error_m[0]);
+  }
   std::cout << "largest leader landing error: " << worst << " m\n";
 }
 
 TEST(LandingInWind, TheFollowersLandAsThePatternInASteadyKnownWindFromAnyDirection_Sec7) {
-  // The same flights: each follower touches down nearer its own aim point than
-  // any other's (the aims are at least 60 m apart, so under 30 m of it).
-  // Measured worst: 16.9 m. Before a follower that fell behind its slot held
-  // its height for the straight line to its aim, the outer followers landed
-  // 16–35 m short at 5 m/s toward 135° (a headwind on the final leg).
-  std::ifstream f(std::string(PFMC_SOURCE_DIR) + "/configs/open_ground.json");
-  json j = json::parse(f);
+  // Each follower touches down nearer its own aim point than any other's (the
+  // aims are at least 60 m apart, so under 30 m of it). Measured worst:
+  // 16.9 m. Before a follower that fell behind its slot held its height for
+  // the straight line to its aim, the outer followers landed 16–35 m short at
+  // 5 m/s toward 135° (a headwind on the final leg).
   double worst = 0.0;
-  for (double w : {0.0, 1.0, 2.0, 3.0, 4.0, 5.0})
-    for (int k = 0; k < 8; ++k) {
-      j["wind"]["mean"] = {{"speed_mps", w}, {"toward_deg", 45.0 * k}};
-      const pfmc::Scenario sc = parse(j);
-      const pfmc::RunResult r = pfmc::simulate(sc, pfmc::nominal_inputs(sc, 1));
-      ASSERT_EQ(r.status, pfmc::RunStatus::landed) << w << " m/s toward " << 45 * k << "°";
-      const auto& aims = sc.formation.landing_offsets_m;
-      for (int i = 1; i < sc.n_parafoils; ++i) {
-        const pfmc::Vec2 td = r.touchdown_m[i].head<2>() - sc.target_m.head<2>();
-        const double own = (td - aims[i]).norm();
-        for (int q = 0; q < sc.n_parafoils; ++q)
-          if (q != i) EXPECT_LT(own, (td - aims[q]).norm()) << "parafoil " << i << ", " << w << " m/s toward " << 45 * k << "°";
-        EXPECT_LT(own, 30.0) << "parafoil " << i << ", " << w << " m/s toward " << 45 * k << "°";
-        worst = std::max(worst, own);
-      }
+  for (const WindyLanding& f : windy_landings()) {
+    const auto& aims = f.sc.formation.landing_offsets_m;
+    for (int i = 1; i < f.sc.n_parafoils; ++i) {
+      const pfmc::Vec2 td = f.r.touchdown_m[i].head<2>() - f.sc.target_m.head<2>();
+      const double own = (td - aims[i]).norm();
+      for (int q = 0; q < f.sc.n_parafoils; ++q)
+        if (q != i) EXPECT_LT(own, (td - aims[q]).norm()) << "parafoil " << i << ", " << f.speed_mps << " m/s toward " << f.toward_deg << "°";
+      EXPECT_LT(own, 30.0) << "parafoil " << i << ", " << f.speed_mps << " m/s toward " << f.toward_deg << "°";
+      worst = std::max(worst, own);
     }
+  }
   std::cout << "largest follower landing error: " << worst << " m\n";
 }
 
