@@ -106,6 +106,11 @@ struct GustParams {
   /// (0: frozen). A fixed figure, not the level's σ, so that two levels of a
   /// run differ only in scale.
   double field_eddy_speed_mps = 1.6;
+  /// L of the second, low-altitude field [m]: below 2000 ft the gust blends
+  /// the two so that its integral scale follows MIL-F-8785C's L_u and L_w of
+  /// the height, down to this (shorter eddies are not resolved at one sample a
+  /// second).
+  double field_low_length_m = 100.0;
 };
 
 /// What a guidance unit measures to estimate the wind (`sensed`, docs/model.md

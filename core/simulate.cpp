@@ -89,6 +89,7 @@ void validate(const Scenario& sc, const RunInputs& in) {
     p.positive(sc.gusts.field_length_m, "scenario.gusts.field_length_m");
     p.positive(sc.gusts.field_min_wavelength_m, "scenario.gusts.field_min_wavelength_m");
     p.positive(sc.gusts.field_sample_interval_s, "scenario.gusts.field_sample_interval_s");
+    p.positive(sc.gusts.field_low_length_m, "scenario.gusts.field_low_length_m");
     p.need(sc.gusts.field_eddy_speed_mps >= 0.0, "scenario.gusts.field_eddy_speed_mps", ">= 0",
            Problems::show(sc.gusts.field_eddy_speed_mps));
   }

@@ -60,6 +60,11 @@ double dryden_share(double theta) {
 }
 }  // namespace
 
+double low_field_share(double length_m, double high_m, double low_m) {
+  if (!(high_m > low_m)) return 0.0;
+  return std::clamp((high_m - length_m) / (high_m - low_m), 0.0, 1.0);
+}
+
 double dryden_spectrum_fraction(double k_max_rad_m, double length_m) {
   return dryden_share(std::atan(k_max_rad_m * length_m));
 }
@@ -154,8 +159,12 @@ GustGenerator::GustGenerator(const GustParams& params, int n_parafoils, std::uin
   if (p_.field == GustField::correlated) {
     Engine e = make_engine(campaign_seed, run_index, StreamTag::gusts, 0);
     field_ = CorrelatedField(p_, e);
+    GustParams low = p_;
+    low.field_length_m = p_.field_low_length_m;
+    Engine e_low = make_engine(campaign_seed, run_index, StreamTag::gusts, 1);
+    field_low_ = CorrelatedField(low, e_low);
     sample_steps_ = std::max(1, static_cast<int>(std::lround(p_.field_sample_interval_s / dt_s)));
-    scratch_.assign(6 * static_cast<std::size_t>(n_parafoils), 0.0);
+    scratch_.assign(9 * static_cast<std::size_t>(n_parafoils), 0.0);
     sample_prev_.assign(3 * static_cast<std::size_t>(n_parafoils), 0.0);
     sample_next_ = sample_prev_;
     return;
@@ -235,29 +244,40 @@ Vec2 GustGenerator::step_dryden(Stream& s, double height_agl_m) {
 void GustGenerator::sample_field(double t_s, const Vec3* pos_m, const double* height_agl_m) {
   const int n = n_parafoils_;
   double* x = scratch_.data();
-  double *y = x + n, *z = y + n, *u = z + n, *v = u + n, *w = v + n;
+  double *y = x + n, *z = y + n, *u = z + n, *v = u + n, *w = v + n, *u2 = w + n, *v2 = u2 + n, *w2 = v2 + n;
+  bool low = false;
   for (int i = 0; i < n; ++i) {  // into the frame the field is frozen in
     x[i] = pos_m[i].x() - advect_mps_.x() * t_s;
     y[i] = pos_m[i].y() - advect_mps_.y() * t_s;
     z[i] = pos_m[i].z();
+    low = low || height_agl_m[i] < 2000.0 * kFt;
   }
   field_.sample(*kernels_, t_s, n, x, y, z, u, v, w);
+  if (low) field_low_.sample(*kernels_, t_s, n, x, y, z, u2, v2, w2);
   sample_prev_.swap(sample_next_);
   double* g = sample_next_.data();
+  const double L_high = p_.field_length_m, L_low = p_.field_low_length_m;
   for (int i = 0; i < n; ++i) {
-    // dryden_scales' σ without its length scale (one power less).
+    // MIL-F-8785C's σ and L at this height (dryden_scales, with L_w = h below 1000 ft).
     const double h_ft = std::max(height_agl_m[i] / kFt, 10.0);
-    double su = p_.dryden_sigma_high_mps, sw = su;
+    double su = p_.dryden_sigma_high_mps, sw = su, bu = 0.0, bw = 0.0;
     if (h_ft < 2000.0) {
+      const double k = 0.177 + 0.000823 * std::min(h_ft, 1000.0);
       const double sw_low = 0.1 * p_.dryden_w20_mps;
-      const double su_low = sw_low / std::pow(0.177 + 0.000823 * std::min(h_ft, 1000.0), 0.4);
+      const double su_low = sw_low / std::pow(k, 0.4);
+      const double lu_low = std::min(h_ft, 1000.0) / std::pow(k, 1.2) * kFt, lw_low = std::min(h_ft, 1000.0) * kFt;
       const double f = std::max(0.0, (h_ft - 1000.0) / 1000.0);
       su = su_low + f * (su - su_low);
       sw = sw_low + f * (sw - sw_low);
+      const double l_spec = 1750.0 * kFt;  // the spec's L above 2000 ft, blended toward the low-altitude scales
+      bu = low_field_share(lu_low + f * (l_spec - lu_low), L_high, L_low);
+      bw = low_field_share(lw_low + f * (l_spec - lw_low), L_high, L_low);
     }
-    g[i] = su * u[i];
-    g[n + i] = su * v[i];
-    g[2 * n + i] = p_.field_vertical ? sw * w[i] : 0.0;
+    const double au = std::sqrt(1.0 - bu), aw = std::sqrt(1.0 - bw), ru = std::sqrt(bu), rw = std::sqrt(bw);
+    g[i] = su * (bu > 0.0 ? au * u[i] + ru * u2[i] : u[i]);
+    g[n + i] = su * (bu > 0.0 ? au * v[i] + ru * v2[i] : v[i]);
+    const double wz = bw > 0.0 ? aw * w[i] + rw * w2[i] : w[i];
+    g[2 * n + i] = p_.field_vertical ? sw * wz : 0.0;
   }
   if (calls_ == 0) sample_prev_ = sample_next_;  // the first interval holds the first sample
 }

@@ -44,6 +44,12 @@ DrydenScales dryden_scales(const GustParams& g, double height_agl_m);
 /// integrates to (16/3π)(3θ/8 − sin 2θ/4 + sin 4θ/32) · (3σ²/2), θ = atan(k_max L).
 double dryden_spectrum_fraction(double k_max_rad_m, double length_m);
 
+/// The share b² of the low-altitude field in a gust whose integral length
+/// scale should be `length_m` [m], blending fields of scales high_m and low_m
+/// with weights a² + b² = 1 (so that the variance is kept): b² L_low + a² L_high
+/// = length_m, clamped to [0, 1].
+double low_field_share(double length_m, double high_m, double low_m);
+
 /// One run's frozen turbulence (docs/model.md §9): an isotropic,
 /// divergence-free field of unit σ per component and the Dryden energy
 /// spectrum, as a sum of random Fourier modes (Kraichnan's method): wavenumbers
@@ -89,6 +95,7 @@ class GustGenerator {
   void advance(double t_s, const Vec3* pos_m, const double* height_agl_m, Vec2* out, double* out_z);
 
   const CorrelatedField& field() const { return field_; }
+  const CorrelatedField& low_field() const { return field_low_; }
 
  private:
   struct Stream {
@@ -118,9 +125,10 @@ class GustGenerator {
   Vec2 advect_mps_ = Vec2::Zero();
   const lanes::Kernels* kernels_ = nullptr;
   CorrelatedField field_;
+  CorrelatedField field_low_;  ///< the low-altitude field (length scale field_low_length_m)
   int sample_steps_ = 1;      ///< steps between samples of the field
   std::int64_t calls_ = 0;
-  std::vector<double> scratch_;  ///< six columns of n_parafoils: x, y, z, u, v, w
+  std::vector<double> scratch_;  ///< nine columns of n_parafoils: x, y, z, u, v, w and the low field's u, v, w
   /// The last two samples, three columns (x, y, z gust, scaled) of n_parafoils each.
   std::vector<double> sample_prev_, sample_next_;
 };

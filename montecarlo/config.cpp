@@ -222,7 +222,7 @@ Scenario parse_scenario(const json& j, const std::string& file) {
         if (rd.object(g, "/wind/gusts", {"model", "level", "field", "mean_speed_mps", "knot_interval_s", "speed_spread",
                                          "direction_step_deg", "w20_mps", "sigma_high_mps", "sweep_speed_mps", "modes",
                                          "length_m", "min_wavelength_m", "eddy_speed_mps",
-                                         "sample_interval_s", "vertical"})) {
+                                         "sample_interval_s", "vertical", "low_length_m"})) {
           sc.gusts.model = rd.named(g, "model", "/wind/gusts", GustModelKind::paper, kGustModels);
           gust_level = rd.choice(g, "level", "/wind/gusts", "none", {"none", "mild", "strong"});
           // Dryden turbulence is a field in space by default; the paper's series is one gust for all.
@@ -238,6 +238,7 @@ Scenario parse_scenario(const json& j, const std::string& file) {
           sc.gusts.field_min_wavelength_m = rd.number(g, "min_wavelength_m", "/wind/gusts", sc.gusts.field_min_wavelength_m, {0.5, 1e5});
           sc.gusts.field_eddy_speed_mps = rd.number(g, "eddy_speed_mps", "/wind/gusts", sc.gusts.field_eddy_speed_mps, {0.0, 20.0});
           sc.gusts.field_vertical = rd.boolean(g, "vertical", "/wind/gusts", sc.gusts.field_vertical);
+          sc.gusts.field_low_length_m = rd.number(g, "low_length_m", "/wind/gusts", sc.gusts.field_low_length_m, {1.0, 1e5});
           sc.gusts.field_sample_interval_s = rd.number(g, "sample_interval_s", "/wind/gusts", sc.gusts.field_sample_interval_s, {0.0, 10.0, true, false});
           apply_gust_level(sc.gusts, gust_level);
           sc.gusts.paper_mean_speed_mps = rd.number(g, "mean_speed_mps", "/wind/gusts", sc.gusts.paper_mean_speed_mps, {0.0, 30.0});

@@ -309,3 +309,45 @@ TEST(GustField, EveryGainSettingAndLevelOfARunFliesTheSameField_Sec8) {
   const pfmc::State s2 = pfmc::initial_state(m2);
   EXPECT_NE(at(s2.gusts.field(), Vec3(0.0, 0.0, 1800.0)).u, at(sa.gusts.field(), Vec3(0.0, 0.0, 1800.0)).u);
 }
+
+TEST(GustField, TheLowFieldsShareGivesTheIntegralScaleOfTheHeight_Sec8) {
+  // b² L_low + (1 − b²) L_high = L, clamped: L_high = 533.4 m, L_low = 100 m.
+  EXPECT_EQ(pfmc::low_field_share(533.4, 533.4, 100.0), 0.0);
+  EXPECT_EQ(pfmc::low_field_share(600.0, 533.4, 100.0), 0.0);
+  EXPECT_EQ(pfmc::low_field_share(100.0, 533.4, 100.0), 1.0);
+  EXPECT_EQ(pfmc::low_field_share(30.0, 533.4, 100.0), 1.0);
+  // L_u at 100 m (328.084 ft): 328.084/(0.177 + 0.000823·328.084)^1.2 ft = 262.794 m;
+  // b² = (533.4 − 262.794)/433.4 = 0.6243790097692702 (python).
+  const double b2 = pfmc::low_field_share(262.7941371659983, 533.4, 100.0);
+  EXPECT_NEAR(b2, 0.6243790097692702, 1e-12);
+  EXPECT_NEAR(b2 * 100.0 + (1.0 - b2) * 533.4, 262.7941371659983, 1e-9);
+}
+
+TEST(GustField, BelowTwoThousandFeetTheGustBlendsTheLowField_Sec8) {
+  // At 100 m above the base, strong: σ_u = 0.1·W20/k^0.4 with W20 = 45 kt,
+  // k = 0.44701312335958; σ_w = 0.1·W20 = 2.3149980 m/s. The horizontal gust
+  // is σ_u (√(1 − b²) U_high + b U_low) with b² = 0.6243790097692702 (L_u =
+  // 262.8 m); the vertical has L_w = h = 100 m = L_low: the low field alone.
+  GustParams g = field_params(1.6);
+  pfmc::apply_gust_level(g, "strong");
+  pfmc::GustGenerator gen(g, 1, 20261222, 8, 0.0, 0.1, pfmc::Vec2::Zero(), &pfmc::lanes::kernels(pfmc::lanes::Isa::generic));
+  const CorrelatedField high = realisation(g, 8);
+  GustParams low_p = g;
+  low_p.field_length_m = g.field_low_length_m;
+  pfmc::Engine e = pfmc::make_engine(20261222, 8, pfmc::StreamTag::gusts, 1);
+  const CorrelatedField low(low_p, e);
+  const Vec3 p(500.0, -200.0, 100.0);
+  const double h = 100.0;
+  pfmc::Vec2 out;
+  double out_z;
+  gen.advance(0.0, &p, &h, &out, &out_z);
+  const Sample a = at(high, p), b = at(low, p);
+  const double k = 0.44701312335958, sw = 0.1 * 45.0 * 0.514444, su = sw / std::pow(k, 0.4);
+  const double b2 = 0.6243790097692702;
+  EXPECT_NEAR(out.x(), su * (std::sqrt(1.0 - b2) * a.u + std::sqrt(b2) * b.u), 1e-9);
+  EXPECT_NEAR(out.y(), su * (std::sqrt(1.0 - b2) * a.v + std::sqrt(b2) * b.v), 1e-9);
+  EXPECT_NEAR(out_z, sw * b.w, 1e-9);
+  // The low field is a field of its own: its variance is its own kept share.
+  EXPECT_NEAR(low.variance(), pfmc::dryden_spectrum_fraction(2.0 * kPi / 50.0, 100.0), 1e-12);
+  EXPECT_LT(low.variance(), 0.9);
+}
