@@ -198,6 +198,53 @@ Interval mean_t_interval(const std::vector<double>& x, double alpha) {
   return {m, m - t * se, m + t * se};
 }
 
+namespace {
+/// Type-7 quantile q of x without sorting it all (x is reordered).
+double quantile_unsorted(std::vector<double>& x, double q) {
+  const double h = (static_cast<double>(x.size()) - 1.0) * q;
+  const std::size_t lo = static_cast<std::size_t>(std::floor(h));
+  std::nth_element(x.begin(), x.begin() + static_cast<std::ptrdiff_t>(lo), x.end());
+  const double a = x[lo];
+  if (lo + 1 >= x.size()) return a;
+  const double b = *std::min_element(x.begin() + static_cast<std::ptrdiff_t>(lo) + 1, x.end());
+  return a + (h - static_cast<double>(lo)) * (b - a);
+}
+}  // namespace
+
+std::vector<Interval> cluster_bootstrap_quantiles(const std::vector<std::vector<double>>& clusters,
+                                                  const std::vector<double>& qs, int resamples, std::uint64_t seed,
+                                                  double alpha) {
+  std::vector<double> pooled;
+  for (const auto& c : clusters) pooled.insert(pooled.end(), c.begin(), c.end());
+  std::vector<Interval> out(qs.size(), Interval{kNaN, kNaN, kNaN});
+  if (pooled.empty() || resamples < 1) return out;
+  std::sort(pooled.begin(), pooled.end());
+  for (std::size_t j = 0; j < qs.size(); ++j) out[j].estimate = quantile_sorted(pooled, qs[j]);
+  Engine eng = make_engine(seed, 0, StreamTag::sensors, 1);
+  boost::random::uniform_int_distribution<std::size_t> pick(0, clusters.size() - 1);
+  std::vector<std::vector<double>> reps(qs.size(), std::vector<double>(static_cast<std::size_t>(resamples), kNaN));
+  std::vector<double> xs;
+  xs.reserve(pooled.size() * 2);
+  for (int b = 0; b < resamples; ++b) {
+    xs.clear();
+    for (std::size_t k = 0; k < clusters.size(); ++k) {
+      const auto& c = clusters[pick(eng)];
+      xs.insert(xs.end(), c.begin(), c.end());
+    }
+    if (xs.empty()) continue;  // every cluster drawn was empty: no replicate
+    for (std::size_t j = 0; j < qs.size(); ++j) reps[j][static_cast<std::size_t>(b)] = quantile_unsorted(xs, qs[j]);
+  }
+  for (std::size_t j = 0; j < qs.size(); ++j) {
+    std::vector<double>& r = reps[j];
+    r.erase(std::remove_if(r.begin(), r.end(), [](double v) { return std::isnan(v); }), r.end());
+    if (r.empty()) continue;
+    std::sort(r.begin(), r.end());
+    out[j].low = quantile_sorted(r, alpha / 2.0);
+    out[j].high = quantile_sorted(r, 1.0 - alpha / 2.0);
+  }
+  return out;
+}
+
 Interval quantile_interval(std::vector<double> x, double q, double alpha) {
   if (x.empty()) return {kNaN, kNaN, kNaN};
   std::sort(x.begin(), x.end());

@@ -76,6 +76,17 @@ Interval quantile_interval(std::vector<double> x, double q, double alpha = 0.05)
 /// three" 3/n is its large-n approximation). n ≤ 0 gives 1 (no information).
 double upper_bound_zero_events(std::int64_t n, double alpha = 0.05);
 
+/// Quantiles qs of the values of all clusters pooled (type 7), each with a
+/// percentile interval from resampling whole clusters with replacement (the
+/// cluster bootstrap; Davison & Hinkley 1997, §3.8): values of one cluster,
+/// such as the parafoils of one run, which share its wind and terrain, are
+/// drawn together, so their correlation widens the interval as it should.
+/// Empty clusters count as clusters (a run with no landing). Same seed →
+/// identical intervals. No value at all, or resamples < 1, gives NaN.
+std::vector<Interval> cluster_bootstrap_quantiles(const std::vector<std::vector<double>>& clusters,
+                                                  const std::vector<double>& qs, int resamples, std::uint64_t seed,
+                                                  double alpha = 0.05);
+
 /// Nonparametric bootstrap percentile interval: draws `resamples` samples of
 /// size n with replacement, evaluates stat on each, and returns the type-7
 /// α/2 and 1 − α/2 quantiles of those replicates; estimate = stat(x). Assumes
