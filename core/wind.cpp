@@ -37,17 +37,19 @@ DrydenScales dryden_scales(const GustParams& g, double height_agl_m) {
     s.length_u_m = h_ft / std::pow(k, 1.2) * kFt;
     s.sigma_w_mps = 0.1 * g.dryden_w20_mps;
     s.sigma_u_mps = s.sigma_w_mps / std::pow(k, 0.4);
+    s.length_w_m = h_ft * kFt;
     return s;
   };
   const double h_ft = std::max(height_agl_m / kFt, 10.0);
   if (h_ft <= 1000.0) return low(h_ft);
-  const DrydenScales high{1750.0 * kFt, g.dryden_sigma_high_mps, g.dryden_sigma_high_mps};
+  const DrydenScales high{1750.0 * kFt, g.dryden_sigma_high_mps, g.dryden_sigma_high_mps, 1750.0 * kFt};
   if (h_ft >= 2000.0) return high;
   const DrydenScales lo = low(1000.0);
   const double f = (h_ft - 1000.0) / 1000.0;
   return {lo.length_u_m + f * (high.length_u_m - lo.length_u_m),
           lo.sigma_u_mps + f * (high.sigma_u_mps - lo.sigma_u_mps),
-          lo.sigma_w_mps + f * (high.sigma_w_mps - lo.sigma_w_mps)};
+          lo.sigma_w_mps + f * (high.sigma_w_mps - lo.sigma_w_mps),
+          lo.length_w_m + f * (high.length_w_m - lo.length_w_m)};
 }
 
 namespace {
@@ -258,20 +260,13 @@ void GustGenerator::sample_field(double t_s, const Vec3* pos_m, const double* he
   double* g = sample_next_.data();
   const double L_high = p_.field_length_m, L_low = p_.field_low_length_m;
   for (int i = 0; i < n; ++i) {
-    // MIL-F-8785C's σ and L at this height (dryden_scales, with L_w = h below 1000 ft).
-    const double h_ft = std::max(height_agl_m[i] / kFt, 10.0);
-    double su = p_.dryden_sigma_high_mps, sw = su, bu = 0.0, bw = 0.0;
-    if (h_ft < 2000.0) {
-      const double k = 0.177 + 0.000823 * std::min(h_ft, 1000.0);
-      const double sw_low = 0.1 * p_.dryden_w20_mps;
-      const double su_low = sw_low / std::pow(k, 0.4);
-      const double lu_low = std::min(h_ft, 1000.0) / std::pow(k, 1.2) * kFt, lw_low = std::min(h_ft, 1000.0) * kFt;
-      const double f = std::max(0.0, (h_ft - 1000.0) / 1000.0);
-      su = su_low + f * (su - su_low);
-      sw = sw_low + f * (sw - sw_low);
-      const double l_spec = 1750.0 * kFt;  // the spec's L above 2000 ft, blended toward the low-altitude scales
-      bu = low_field_share(lu_low + f * (l_spec - lu_low), L_high, L_low);
-      bw = low_field_share(lw_low + f * (l_spec - lw_low), L_high, L_low);
+    // MIL-F-8785C's σ and L at this height; aloft the high field alone.
+    const DrydenScales sc = dryden_scales(p_, height_agl_m[i]);
+    const double su = sc.sigma_u_mps, sw = sc.sigma_w_mps;
+    double bu = 0.0, bw = 0.0;
+    if (height_agl_m[i] < 2000.0 * kFt) {
+      bu = low_field_share(sc.length_u_m, L_high, L_low);
+      bw = low_field_share(sc.length_w_m, L_high, L_low);
     }
     const double au = std::sqrt(1.0 - bu), aw = std::sqrt(1.0 - bw), ru = std::sqrt(bu), rw = std::sqrt(bw);
     g[i] = su * (bu > 0.0 ? au * u[i] + ru * u2[i] : u[i]);

@@ -33,6 +33,7 @@ struct DrydenScales {
   double length_u_m = 0.0;   ///< L_u = L_v
   double sigma_u_mps = 0.0;  ///< σ_u = σ_v
   double sigma_w_mps = 0.0;  ///< σ_w (vertical)
+  double length_w_m = 0.0;   ///< L_w (h below 1000 ft)
 };
 /// Below 1000 ft the low-altitude formulas (σ_w = 0.1 W20), above 2000 ft
 /// L = 1750 ft and the configured σ for every component, linear in between.
@@ -95,7 +96,6 @@ class GustGenerator {
   void advance(double t_s, const Vec3* pos_m, const double* height_agl_m, Vec2* out, double* out_z);
 
   const CorrelatedField& field() const { return field_; }
-  const CorrelatedField& low_field() const { return field_low_; }
 
  private:
   struct Stream {
