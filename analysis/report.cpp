@@ -12,6 +12,7 @@
 
 #include "analysis/sensitivity.hpp"
 #include "analysis/stats.hpp"
+#include "montecarlo/config.hpp"
 #include "montecarlo/error.hpp"
 #include "montecarlo/record.hpp"
 #include "montecarlo/record_fields.hpp"
@@ -411,39 +412,30 @@ std::string markdown(const json& rep, const fs::path& dir) {
 }  // namespace
 
 json build_report(const std::string& dir, const ExecutionInfo& exec) {
-  const fs::path file = fs::path(dir) / "runs.jsonl";
-  std::ifstream f(file, std::ios::binary);
-  if (!f) throw Error(ErrorKind::runtime, "cannot read " + file.string());
-  std::string line;
-  if (!std::getline(f, line)) throw Error(ErrorKind::runtime, file.string() + ": empty");
-  const json header = json::parse(line);
   std::vector<std::string> order;
-  for (const auto& c : header["cases"]) order.push_back(c.get<std::string>());
   std::map<std::string, CaseAcc> acc;
   PooledCounts overall;
   std::uint64_t max_run = 0;
-  while (std::getline(f, line)) {
-    if (line.empty()) continue;
-    const json r = json::parse(line);
+  const RunsFileSummary file = read_runs_file(dir, [](const json&) {}, [&](const json& r) {
     acc[r["case"].get<std::string>()].add(r);
     overall.add(r);
     max_run = std::max(max_run, r["run"].get<std::uint64_t>() + 1);
-  }
+  });
+  const json& header = file.header;
+  order = file.cases;
   json rep;
   rep["kind"] = "pfmc_report";
   rep["campaign"] = header["campaign"];
   rep["seed"] = header["seed"];
   rep["runs"] = max_run;
   rep["case_order"] = order;
+  if (file.torn_last_line) rep["torn_last_line"] = true;  // a running or killed campaign: its last line is not counted
   json cases;
   for (const std::string& name : order) cases[name] = case_json(acc[name], dir, name, true);
   rep["cases"] = cases;
   rep["overall"] = overall_json(overall);
   const fs::path stop_file = fs::path(dir) / "stopping.json";
-  if (fs::exists(stop_file)) {
-    std::ifstream sf(stop_file);
-    rep["stopping"] = json::parse(sf);
-  }
+  if (fs::exists(stop_file)) rep["stopping"] = read_json_file(stop_file.string());
   json prov = header["provenance"];
   prov["dispersion_hash"] = header["dispersion_hash"];
   prov["execution"] = {{"threads", exec.threads},

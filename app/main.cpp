@@ -14,8 +14,13 @@
 
 #include <CLI/CLI.hpp>
 
+#include <signal.h>
 #include <unistd.h>
 
+#include <atomic>
+#include <algorithm>
+#include <charconv>
+#include <limits>
 #include <chrono>
 #include <cmath>
 #include <ctime>
@@ -27,6 +32,7 @@
 #include "analysis/sweep_report.hpp"
 #include "app/process.hpp"
 #include "montecarlo/error.hpp"
+#include "montecarlo/folder_lock.hpp"
 #include "montecarlo/record_fields.hpp"
 #include "montecarlo/sweep.hpp"
 #include "core/lanes.hpp"
@@ -44,6 +50,35 @@ constexpr int kExitOk = 0;
 constexpr int kExitRuntime = 1;
 constexpr int kExitBadInput = 2;
 constexpr int kExitFailureBudget = 3;
+// An interrupted campaign or sweep exits as a shell reports a process ended by
+// the signal, 128 + its number: 130 for SIGINT, 143 for SIGTERM.
+constexpr int kExitSignalBase = 128;
+
+/// The signal that asked the runner to stop (0: none). Set by the handler,
+/// read between blocks of runs: an atomic int is safe to store from a handler.
+std::atomic<int> g_stop_signal{0};
+
+extern "C" void on_stop_signal(int sig) { g_stop_signal.store(sig); }
+
+/// SIGINT and SIGTERM finish the block of runs in flight, write it and stop;
+/// the handler is reset on delivery, so a second signal ends the process at once.
+void install_stop_handlers() {
+  struct sigaction sa = {};
+  sa.sa_handler = on_stop_signal;
+  sa.sa_flags = SA_RESETHAND;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+/// The command line as typed, for the lock file and the resume hint.
+std::string g_command_line;
+
+/// Thrown when a signal stopped the runner: main says how to resume and exits 128 + signal.
+struct Interrupted {
+  int signal;
+  std::string out;
+};
 
 /// The one mapping from an error to what is said and the exit code. A
 /// ConfigError says each of its problems on a line of its own; an exception
@@ -93,6 +128,37 @@ class CsvTrajectory final : public pfmc::StepObserver {
 /// Bad input: an Error of kind bad_input (exit 2).
 [[noreturn]] void bad_input(const std::string& what) { throw pfmc::Error(pfmc::ErrorKind::bad_input, what); }
 
+/// A whole number from the command line in [lo, hi]: digits only, so "-1"
+/// is refused instead of wrapping to 2^64 - 1.
+std::uint64_t parse_count(const std::string& option, const std::string& text, std::uint64_t lo, std::uint64_t hi) {
+  std::uint64_t v = 0;
+  const char* end = text.data() + text.size();
+  const auto [ptr, ec] = std::from_chars(text.data(), end, v);
+  if (text.empty() || text[0] == '-' || text[0] == '+' || ec != std::errc() || ptr != end || v < lo || v > hi)
+    bad_input(option + ": expected a whole number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got \"" + text +
+              "\"");
+  return v;
+}
+
+constexpr std::uint64_t kMaxRuns = 10000000;  // the campaign file's own limit on /runs
+
+/// What a JSON file is, by the rule `validate` uses: its `kind`, else a
+/// campaign if it names a scenario, else a scenario.
+std::string file_kind(const json& j) {
+  if (!j.is_object()) return "";
+  if (j.contains("kind")) return j["kind"].is_string() ? j["kind"].get<std::string>() : "";
+  return j.contains("scenario") ? "campaign" : "scenario";
+}
+
+/// A file given to the wrong verb: one message, the /kind one, naming the verb that takes it.
+void require_kind(const std::string& file, const std::string& verb, const std::string& want) {
+  const std::string kind = file_kind(pfmc::read_json_file(file));
+  if (kind == want) return;
+  const char* takes = kind == "scenario" ? "simulate" : kind == "campaign" ? "campaign" : kind == "sweep" ? "sweep" : nullptr;
+  bad_input(file + ": /kind: expected a " + want + " file (`pfmc " + verb + "` takes one), got " +
+            (takes ? "a " + kind + " file: `pfmc " + takes + "` takes it" : "no known kind (scenario, campaign or sweep)"));
+}
+
 /// schema.json beside a folder's records or summary: what plots.py reads.
 void write_schema(const fs::path& dir) { write_atomic(dir / "schema.json", pfmc::record_schema().dump(2) + "\n"); }
 
@@ -139,11 +205,34 @@ std::string utc_now() {
 
 void make_figures(const std::string& mode, const std::string& dir);
 
+/// Carries the execution block of DIR/report.json over into `rep` (a report
+/// rebuilt without simulating has no execution of its own). A report.json
+/// that cannot be read is about to be replaced: it is passed over.
+void keep_old_execution(const std::string& dir, json& rep) {
+  const fs::path f = fs::path(dir) / "report.json";
+  if (!fs::exists(f)) return;
+  try {
+    const json old = pfmc::read_json_file(f.string());
+    const json::json_pointer p("/provenance/execution");
+    if (old.is_object() && old.contains(p) && old.at(p).is_object()) rep["provenance"]["execution"] = old.at(p);
+  } catch (const std::exception&) {
+  }
+}
+
+/// A signal that came after the last block of runs: stop before the report and figures
+/// (a resume finds nothing to simulate and writes them).
+void stop_if_signalled(const std::string& out) {
+  if (g_stop_signal.load() != 0) throw Interrupted{g_stop_signal.load(), out};
+}
+
 /// Runs a campaign's runner and fills in what the report says about this execution.
 pfmc::RunnerResult run_runner(const pfmc::Campaign& c, const std::string& out, const pfmc::RunnerOptions& opt,
                               pfmc::ExecutionInfo& ex) {
   ex.start_time_utc = utc_now();
-  const pfmc::RunnerResult res = pfmc::run_campaign(c, out, opt);
+  pfmc::RunnerOptions o = opt;
+  o.stop_requested = &g_stop_signal;
+  const pfmc::RunnerResult res = pfmc::run_campaign(c, out, o);
+  if (res.interrupted) throw Interrupted{g_stop_signal.load(), out};
   ex.threads = opt.threads > 0 ? opt.threads : static_cast<int>(std::thread::hardware_concurrency());
   ex.wall_time_s = res.wall_time_s;
   ex.runs_simulated = (res.runs_done - res.runs_resumed) * c.cases.size();
@@ -161,18 +250,27 @@ void refuse_existing_runs(const std::string& out, bool resume) {
 }
 
 struct CampaignArgs {
-  std::string file, out;
+  std::string file, out, runs_text;
   int threads = 0;
-  std::uint64_t runs = 0;
   bool resume = false, dry_run = false, progress = false, figures = true;
 };
 
 int cmd_campaign(const CampaignArgs& a) {
-  const pfmc::Campaign c = pfmc::load_campaign(a.file);
   check_threads(a.threads);
+  const std::uint64_t runs_arg = a.runs_text.empty() ? 0 : parse_count("--runs", a.runs_text, 1, kMaxRuns);
+  require_kind(a.file, "campaign", "campaign");
+  const pfmc::Campaign c = pfmc::load_campaign(a.file);
   const std::string out = a.out.empty() ? "reports/" + c.name : a.out;
-  const std::uint64_t runs = a.runs ? a.runs : c.runs;
+  const std::uint64_t runs = runs_arg ? runs_arg : c.runs;
+  const pfmc::FolderLock lock(out, g_command_line);
   if (a.dry_run) {
+    // inputs.jsonl beside another campaign's runs would describe runs it does not hold.
+    const fs::path runs_file = fs::path(out) / "runs.jsonl";
+    if (fs::exists(runs_file) && fs::file_size(runs_file) > 0) {
+      const json header = pfmc::read_runs_file(out, [](const json&) {}, [](const json&) {}).header;
+      if (header["config_hash"] != pfmc::runs_header(c)["config_hash"])
+        bad_input(runs_file.string() + ": holds the runs of another configuration; a dry run of this one needs another --out");
+    }
     pfmc::dry_run_campaign(c, out, runs);
     std::printf("%s: sampled inputs of %llu runs x %zu cases -> %s/inputs.jsonl\n", c.name.c_str(),
                 static_cast<unsigned long long>(runs), c.cases.size(), out.c_str());
@@ -229,11 +327,11 @@ int cmd_campaign(const CampaignArgs& a) {
     write_atomic(fs::path(out) / "stopping.json", stopping.dump(2) + "\n");
     rep = pfmc::build_report(out, ex);
   }
-  if (ex.runs_simulated == 0 && fs::exists(fs::path(out) / "report.json")) {
-    // A resume that found nothing to do: the last execution that ran still describes the runs.
-    const json old = pfmc::read_json_file((fs::path(out) / "report.json").string());
-    if (old.contains("provenance") && old["provenance"].contains("execution")) rep["provenance"]["execution"] = old["provenance"]["execution"];
-  }
+  // A resume that found nothing to do: the last execution that ran still describes the runs.
+  if (ex.runs_simulated == 0) keep_old_execution(out, rep);
+  stop_if_signalled(out);
+  if (rep.contains("torn_last_line"))
+    std::fprintf(stderr, "note: %s/runs.jsonl ends in an incomplete line; the report leaves it out\n", out.c_str());
   pfmc::write_report(out, rep);
   write_schema(out);
   if (a.figures) {
@@ -260,9 +358,15 @@ void write_run_folder(const fs::path& out, const CsvTrajectory& traj, const json
   write_schema(out);
 }
 
-int cmd_replay(const std::string& dir, std::uint64_t run, const std::string& case_name, const std::string& out_arg) {
+int cmd_replay(const std::string& dir, const std::string& run_text, const std::string& case_name, const std::string& out_arg) {
   const fs::path cfile = fs::path(dir) / "campaign.json";
+  if (!fs::exists(cfile)) bad_input(cfile.string() + ": not found (is " + dir + " a campaign output directory?)");
   const pfmc::Campaign c = pfmc::parse_campaign(pfmc::read_json_file(cfile.string()), cfile.string(), dir);
+  // Any run the campaign defines: its configured count, or more if --runs extended it.
+  std::uint64_t runs = c.runs;
+  if (fs::exists(fs::path(dir) / "runs.jsonl"))
+    runs = std::max(runs, pfmc::read_runs_file(dir, [](const json&) {}, [](const json&) {}).complete_runs);
+  const std::uint64_t run = parse_count("--run", run_text, 0, runs - 1);
   std::size_t k = 0;
   if (!case_name.empty()) {
     while (k < c.cases.size() && c.cases[k].name != case_name) ++k;
@@ -285,6 +389,7 @@ int cmd_replay(const std::string& dir, std::uint64_t run, const std::string& cas
 }
 
 int cmd_simulate(const std::string& file, const std::string& gusts, std::uint64_t seed, const std::string& out_dir) {
+  require_kind(file, "simulate", "scenario");
   json cfg = pfmc::read_json_file(file);
   pfmc::Scenario sc = pfmc::parse_scenario(cfg, file);
   if (!gusts.empty()) {
@@ -294,9 +399,7 @@ int cmd_simulate(const std::string& file, const std::string& gusts, std::uint64_
     cfg["wind"]["gusts"]["level"] = gusts;
     if (!cfg["wind"]["gusts"].contains("model")) cfg["wind"]["gusts"]["model"] = "paper";
   }
-  std::error_code ec;
-  fs::create_directories(out_dir, ec);
-  if (ec || !fs::is_directory(out_dir)) bad_input("--out " + out_dir + ": cannot create the directory (" + ec.message() + ")");
+  const pfmc::FolderLock lock(out_dir, g_command_line);
 
   const pfmc::RunInputs inputs = pfmc::nominal_inputs(sc, seed);
   CsvTrajectory traj;
@@ -339,20 +442,24 @@ void make_figures(const std::string& mode, const std::string& target) {
 }
 
 int cmd_report(const std::string& dir, bool figures) {
-  if (fs::exists(fs::path(dir) / "runs.jsonl")) {
+  const bool campaign_dir = fs::exists(fs::path(dir) / "runs.jsonl"), run_dir = fs::exists(fs::path(dir) / "trajectory.csv"),
+             compare_dir = fs::exists(fs::path(dir) / "comparison.json");
+  if (!fs::is_directory(dir)) bad_input(dir + ": expected an output folder, got " + (fs::exists(dir) ? "a file" : "nothing"));
+  if (!campaign_dir && !run_dir && !compare_dir)
+    bad_input(dir + ": expected an output folder of pfmc (runs.jsonl, trajectory.csv or comparison.json), found none of them");
+  const pfmc::FolderLock lock(dir, g_command_line);
+  if (campaign_dir) {
     pfmc::ExecutionInfo ex;  // a report rebuilt later has no execution of its own
     json rep = pfmc::build_report(dir, ex);
-    if (fs::exists(fs::path(dir) / "report.json")) {
-      const json old = pfmc::read_json_file((fs::path(dir) / "report.json").string());
-      if (old.contains("provenance") && old["provenance"].contains("execution"))
-        rep["provenance"]["execution"] = old["provenance"]["execution"];
-    }
+    if (rep.contains("torn_last_line"))
+      std::fprintf(stderr, "note: %s/runs.jsonl ends in an incomplete line (a running or killed campaign); the report leaves it out\n",
+                   dir.c_str());
+    keep_old_execution(dir, rep);
     pfmc::write_report(dir, rep);
     write_schema(dir);
     if (figures) make_figures("campaign", dir);
     pfmc::write_report(dir, rep);
   }
-  const bool run_dir = fs::exists(fs::path(dir) / "trajectory.csv"), compare_dir = fs::exists(fs::path(dir) / "comparison.json");
   if (run_dir || compare_dir) write_schema(dir);  // a folder written before schema.json existed
   if (figures && run_dir) make_figures("run", dir);
   if (figures && compare_dir) make_figures("compare", (fs::path(dir) / "comparison.json").string());
@@ -388,7 +495,7 @@ int cmd_compare(const std::vector<std::string>& dirs, const std::string& out_arg
   opt.primary = primary;
   const json cmp = pfmc::compare_settings(settings, opt);
   const std::string out = out_arg.empty() ? "reports/compare" : out_arg;
-  fs::create_directories(out);
+  const pfmc::FolderLock lock(out, g_command_line);
   write_atomic(fs::path(out) / "comparison.json", cmp.dump(2) + "\n");
   write_atomic(fs::path(out) / "comparison.md", pfmc::comparison_markdown(cmp));
   write_schema(out);
@@ -430,10 +537,15 @@ SweepOutcome rank_sweep(const std::string& out, const std::vector<pfmc::Objectiv
 }
 
 int cmd_sweep(const std::string& file, int threads, const std::string& out_arg, bool resume, bool figures,
-              std::uint64_t confirm_runs) {
+              std::uint64_t confirm_runs, bool force) {
   check_threads(threads);
+  require_kind(file, "sweep", "sweep");
   const pfmc::Sweep sw = pfmc::load_sweep(file);
+  if (sw.campaign.cases.size() > pfmc::kMaxSweepSettings + 1 && !force)
+    bad_input(file + ": /grid: expected at most " + std::to_string(pfmc::kMaxSweepSettings) + " settings without --force, got " +
+              std::to_string(sw.campaign.cases.size() - 1) + " (each setting flies every run; pass --force to run them all)");
   const std::string out = out_arg.empty() ? "reports/" + sw.name : out_arg;
+  const pfmc::FolderLock lock(out, g_command_line);
   refuse_existing_runs(out, resume);
   const fs::path confirm_dir = fs::path(out) / "confirm";
   if (confirm_runs > 0) refuse_existing_runs(confirm_dir.string(), resume);
@@ -485,6 +597,7 @@ int cmd_sweep(const std::string& file, int threads, const std::string& out_arg, 
   write_atomic(fs::path(out) / "sweep.md",
                pfmc::sweep_markdown(sw.name, sw.campaign.cases.size(), res.runs_done, sw.objective, main_result.ranking,
                                     main_result.verdict, main_result.comparison, confirmation));
+  stop_if_signalled(out);
   if (figures) {
     make_figures("campaign", out);
     make_figures("compare", (fs::path(out) / "comparison.json").string());
@@ -495,6 +608,31 @@ int cmd_sweep(const std::string& file, int threads, const std::string& out_arg, 
   if (!confirmation.is_null()) std::printf("%s\n", confirmation["statement"].get<std::string>().c_str());
   std::printf("-> %s/sweep.md\n", out.c_str());
   return kExitOk;
+}
+/// The verb closest to a mistyped one (edit distance at most 3), or "".
+std::string nearest_word(const std::string& w, const std::vector<std::string>& words) {
+  std::string best;
+  std::size_t best_d = 4;
+  for (const std::string& c : words) {
+    std::vector<std::size_t> row(c.size() + 1);
+    for (std::size_t j = 0; j <= c.size(); ++j) row[j] = j;
+    for (std::size_t i = 1; i <= w.size(); ++i) {
+      std::size_t diag = row[0];
+      row[0] = i;
+      for (std::size_t j = 1; j <= c.size(); ++j) {
+        const std::size_t up = row[j];
+        row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (w[i - 1] == c[j - 1] ? 0 : 1)});
+        diag = up;
+      }
+    }
+    if (row[c.size()] < best_d) best_d = row[c.size()], best = c;
+  }
+  return best;
+}
+
+/// The command that was run, with --resume added if it was not there.
+std::string resume_command() {
+  return g_command_line.find(" --resume") == std::string::npos ? g_command_line + " --resume" : g_command_line;
 }
 }  // namespace
 
@@ -510,7 +648,7 @@ int main(int argc, char** argv) {
     }
     if (pfmc::lanes::kernels_for(isa)) pfmc::set_step_isa(isa);
   }
-  CLI::App app{"pfmc: Monte Carlo wind-robustness studies of multi-parafoil formations"};
+  CLI::App app{"pfmc: Monte Carlo wind-robustness studies of multi-parafoil formations", "pfmc"};
   app.require_subcommand(1);
   {
     const json prov = pfmc::static_provenance();
@@ -525,7 +663,7 @@ int main(int argc, char** argv) {
   validate->add_option("file", validate_file, "scenario JSON")->required();
 
   std::string sim_file, sim_gusts, sim_out = "reports/simulate";
-  std::uint64_t sim_seed = 1;
+  std::string sim_seed = "1";
   auto* sim = app.add_subcommand("simulate", "simulate one run, write trajectory.csv and summary.json");
   sim->add_option("scenario", sim_file, "scenario JSON")->required();
   sim->add_option("--gusts", sim_gusts, "gust level: none, mild or strong (default: the file's)");
@@ -536,7 +674,7 @@ int main(int argc, char** argv) {
   auto* campaign = app.add_subcommand("campaign", "run a Monte Carlo campaign: runs.jsonl, report.json, report.md");
   campaign->add_option("campaign", camp.file, "campaign JSON")->required();
   campaign->add_option("--threads", camp.threads, "worker threads (0: all cores, 1: the serial reference path)");
-  campaign->add_option("--runs", camp.runs, "number of runs (default: the file's)");
+  campaign->add_option("--runs", camp.runs_text, "number of runs, 1 to 10^7 (default: the file's)");
   campaign->add_option("--out", camp.out, "output directory (default: reports/<campaign name>)");
   campaign->add_flag("--resume", camp.resume, "continue a killed campaign in --out");
   campaign->add_flag("--dry-run", camp.dry_run, "write the sampled inputs to inputs.jsonl, simulate nothing");
@@ -565,20 +703,21 @@ int main(int argc, char** argv) {
 
   std::string sw_file, sw_out;
   int sw_threads = 0;
-  std::uint64_t sw_confirm = 0;
-  bool sw_resume = false;
+  std::string sw_confirm;
+  bool sw_resume = false, sw_force = false;
   auto* sweep = app.add_subcommand("sweep", "run a grid of gain settings on the same dispersed runs, compare and rank them");
   sweep->add_option("sweep", sw_file, "sweep JSON")->required();
   sweep->add_option("--threads", sw_threads, "worker threads (0: all cores)");
   sweep->add_option("--out", sw_out, "output directory (default: reports/<sweep name>)");
   sweep->add_flag("--resume", sw_resume, "continue a killed sweep in --out");
+  sweep->add_flag("--force", sw_force, "run a grid of more settings than pfmc::kMaxSweepSettings");
   sweep->add_option("--confirm", sw_confirm,
                     "re-run the leading settings (at most three) and the baseline on N fresh runs (campaign seed + 1) "
                     "into OUT/confirm and report whether the lead holds");
   sweep->add_flag("--no-figures", no_figures, "skip the matplotlib figures");
 
   std::string rp_dir, rp_case, rp_out;
-  std::uint64_t rp_run = 0;
+  std::string rp_run;
   auto* replay = app.add_subcommand("replay", "re-simulate one campaign run bit-exactly, with its trajectory");
   replay->add_option("dir", rp_dir, "campaign output directory")->required();
   replay->add_option("--run", rp_run, "run index")->required();
@@ -594,6 +733,26 @@ int main(int argc, char** argv) {
   auto* schema = app.add_subcommand("schema", "print the record schema (schema.json: fields, units, summaries, events)");
   schema->add_option("--out", schema_out, "write it to this file instead of stdout");
 
+  for (int i = 0; i < argc; ++i) g_command_line += (i ? " " : "") + std::string(argv[i]);
+  if (argc >= 2 && argv[1][0] != '-') {
+    const std::string verb = argv[1];
+    if (verb == "help") {
+      std::cout << app.help();
+      return kExitOk;
+    }
+    std::vector<std::string> verbs;
+    for (const CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) verbs.push_back(sub->get_name());
+    if (std::find(verbs.begin(), verbs.end(), verb) == verbs.end()) {
+      std::cerr << "error: unknown command '" << verb << "'";
+      const std::string near = nearest_word(verb, verbs);
+      if (!near.empty()) std::cerr << "; did you mean '" << near << "'?";
+      std::cerr << "\ncommands:";
+      for (const std::string& v : verbs) std::cerr << " " << v;
+      std::cerr << "\n";
+      return kExitBadInput;
+    }
+  }
+  install_stop_handlers();
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -609,14 +768,22 @@ int main(int argc, char** argv) {
   try {
     if (*schema) return cmd_schema(schema_out);
     if (*validate) return cmd_validate(validate_file);
-    if (*sim) return cmd_simulate(sim_file, sim_gusts, sim_seed, sim_out);
+    if (*sim)
+      return cmd_simulate(sim_file, sim_gusts, parse_count("--seed", sim_seed, 0, std::numeric_limits<std::uint64_t>::max()),
+                          sim_out);
     camp.figures = !no_figures;
     if (*campaign) return cmd_campaign(camp);
     if (*report) return cmd_report(rep_dir, !no_figures);
     if (*compare) return cmd_compare(cmp_dirs, cmp_out, cmp_alpha, cmp_case, cmp_primary, !no_figures);
-    if (*sweep) return cmd_sweep(sw_file, sw_threads, sw_out, sw_resume, !no_figures, sw_confirm);
+    if (*sweep)
+      return cmd_sweep(sw_file, sw_threads, sw_out, sw_resume, !no_figures,
+                       sw_confirm.empty() ? 0 : parse_count("--confirm", sw_confirm, 1, kMaxRuns), sw_force);
     if (*replay) return cmd_replay(rp_dir, rp_run, rp_case, rp_out);
     if (*exporter) return cmd_export(ex_dir, ex_out);
+  } catch (const Interrupted& i) {
+    std::cerr << "\n" << (i.signal == SIGTERM ? "SIGTERM" : i.signal == SIGINT ? "SIGINT" : "signal " + std::to_string(i.signal))
+              << ": stopped; every finished run is in " << i.out << "/runs.jsonl. To finish it:\n  " << resume_command() << "\n";
+    return kExitSignalBase + i.signal;
   } catch (const std::exception& e) {
     return report_error(e);
   }

@@ -10,6 +10,7 @@ add_library(pfmc_montecarlo
   record_fields.cpp
   dispersion.cpp
   campaign.cpp
+  folder_lock.cpp
   sweep.cpp
 )
 add_library(pfmc::montecarlo ALIAS pfmc_montecarlo)

@@ -1,7 +1,11 @@
 #include <atomic>
 #include "montecarlo/campaign.hpp"
 
+#include <fcntl.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 
 #include <algorithm>
 #include <chrono>
@@ -343,49 +347,31 @@ json runs_header(const Campaign& c) {
 
 namespace {
 
-/// Reads an existing runs.jsonl for --resume: checks the header and returns
-/// the byte length of its complete runs and how many there are.
-std::pair<std::uintmax_t, std::uint64_t> scan_for_resume(const Campaign& c, const fs::path& file) {
-  std::ifstream f(file, std::ios::binary);
-  if (!f) throw Error(ErrorKind::runtime, file.string() + ": cannot be read for --resume");
-  std::string line;
-  if (!std::getline(f, line) || f.eof()) throw Error(ErrorKind::runtime, file.string() + ": no complete header line to resume from");
-  json h;
-  try {
-    h = json::parse(line);
-  } catch (const json::exception&) {
-    throw Error(ErrorKind::runtime, file.string() + ": the header line is not JSON");
-  }
-  const std::string want = records_hash(c);
-  if (!h.contains("config_hash") || h["config_hash"] != want)
-    throw Error(ErrorKind::bad_input, file.string() + ": was written by another configuration (config hash " +
-                             (h.contains("config_hash") ? h["config_hash"].get<std::string>() : "missing") + ", this campaign " + want +
-                             "); refusing to resume");
-  // Records of another simulation code would mix two models in one campaign.
-  const json* ph = h.contains("provenance") ? &h["provenance"] : nullptr;
-  const std::string had = ph && ph->contains("model_hash") ? (*ph)["model_hash"].get<std::string>() : "missing";
-  if (had != kPfmcModelHash)
-    throw Error(ErrorKind::bad_input, file.string() + ": was written by another version of the simulation code (model hash " + had +
-                                ", this build " + kPfmcModelHash + "); refusing to resume (start it again in a new --out)");
-  std::uintmax_t good_bytes = line.size() + 1, pos = good_bytes;
-  const std::size_t nc = c.cases.size();
-  std::uint64_t records = 0;
-  while (std::getline(f, line)) {
-    if (f.eof()) break;  // no newline: a torn last line
-    json r;
-    try {
-      r = json::parse(line);
-    } catch (const json::exception&) {
-      break;
-    }
-    const std::uint64_t run = records / nc;
-    if (!r.contains("run") || r["run"] != run || r["case"] != c.cases[records % nc].name)
-      throw Error(ErrorKind::bad_input, file.string() + ": record " + std::to_string(records) + " is out of order; refusing to resume");
-    pos += line.size() + 1;
-    ++records;
-    if (records % nc == 0) good_bytes = pos;
-  }
-  return {good_bytes, records / nc};
+/// Reads an existing runs.jsonl for --resume through the one reader: checks
+/// that the header is this campaign's and returns the byte length of its
+/// complete runs and how many there are.
+std::pair<std::uintmax_t, std::uint64_t> scan_for_resume(const Campaign& c, const fs::path& dir) {
+  const std::string file = (dir / "runs.jsonl").string();
+  const auto check = [&](const json& h) {
+    const std::string want = records_hash(c);
+    if (h["config_hash"] != want)
+      throw Error(ErrorKind::bad_input, file + ": was written by another configuration (config hash " +
+                                            h["config_hash"].get<std::string>() + ", this campaign " + want +
+                                            "); refusing to resume");
+    // Records of another simulation code would mix two models in one campaign.
+    const std::string had = h["provenance"]["model_hash"].get<std::string>();
+    if (had != kPfmcModelHash)
+      throw Error(ErrorKind::bad_input, file + ": was written by another version of the simulation code (model hash " + had +
+                                            ", this build " + kPfmcModelHash + "); refusing to resume (start it again in a new --out)");
+    // The hash covers the campaign; these say the header itself was not edited.
+    const json want_header = runs_header(c);
+    for (const char* key : {"cases", "seed", "dispersion_hash", "campaign"})
+      if (h[key] != want_header[key])
+        throw Error(ErrorKind::bad_input, file + ":1: /" + std::string(key) + ": expected " + want_header[key].dump() +
+                                              " (this campaign's), got " + h[key].dump() + "; refusing to resume");
+  };
+  const RunsFileSummary s = read_runs_file(dir.string(), check, [](const json&) {});
+  return {s.complete_bytes, s.complete_runs};
 }
 
 void progress_line(std::uint64_t done, std::uint64_t total, double elapsed_s, std::uint64_t started_at) {
@@ -398,6 +384,59 @@ void progress_line(std::uint64_t done, std::uint64_t total, double elapsed_s, st
 
 }  // namespace
 
+namespace {
+
+/// runs.jsonl opened for appending whole blocks: one write loop per block and
+/// an fsync, so the file on disk always ends in a complete block or a torn
+/// last line that a resume drops.
+class AppendFile {
+ public:
+  explicit AppendFile(const fs::path& path) : path_(path.string()) {
+    fd_ = ::open(path_.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
+    if (fd_ < 0) throw Error(ErrorKind::runtime, "cannot write " + path_ + ": " + std::strerror(errno));
+  }
+  AppendFile(const AppendFile&) = delete;
+  AppendFile& operator=(const AppendFile&) = delete;
+  ~AppendFile() { ::close(fd_); }
+  void append_and_sync(const std::string& bytes) {
+    std::size_t done = 0;
+    while (done < bytes.size()) {
+      const ssize_t w = ::write(fd_, bytes.data() + done, bytes.size() - done);
+      if (w < 0 && errno == EINTR) continue;
+      if (w <= 0) throw Error(ErrorKind::runtime, "write to " + path_ + " failed: " + std::strerror(errno));
+      done += static_cast<std::size_t>(w);
+    }
+    if (::fdatasync(fd_) != 0) throw Error(ErrorKind::runtime, "sync of " + path_ + " failed: " + std::strerror(errno));
+  }
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+};
+
+/// Writes the header as the whole file through a temporary name, synced
+/// before and after the rename: the file is then either absent or a complete header.
+void write_header_file(const fs::path& file, const std::string& header_line) {
+  const fs::path tmp = file.parent_path() / ".runs.jsonl.tmp";
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw Error(ErrorKind::runtime, "cannot write " + tmp.string() + ": " + std::strerror(errno));
+  const bool ok = ::write(fd, header_line.data(), header_line.size()) == static_cast<ssize_t>(header_line.size()) &&
+                  ::fsync(fd) == 0;
+  ::close(fd);
+  if (!ok) {
+    fs::remove(tmp);
+    throw Error(ErrorKind::runtime, "cannot write " + tmp.string() + ": " + std::strerror(errno));
+  }
+  fs::rename(tmp, file);
+  const int dfd = ::open(file.parent_path().c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dfd >= 0) {
+    ::fsync(dfd);
+    ::close(dfd);
+  }
+}
+
+}  // namespace
+
 RunnerResult run_campaign(const Campaign& c, const std::string& out_dir, const RunnerOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::uint64_t total = opt.runs ? opt.runs : c.runs;
@@ -405,28 +444,34 @@ RunnerResult run_campaign(const Campaign& c, const std::string& out_dir, const R
   fs::create_directories(out_dir);
   RunnerResult res;
   std::uint64_t next = 0;
-  if (opt.resume && fs::exists(file)) {
-    const auto [bytes, runs_found] = scan_for_resume(c, file);
+  const bool has_records = fs::exists(file) && fs::file_size(file) > 0;
+  if (opt.resume && has_records) {
+    const auto [bytes, runs_found] = scan_for_resume(c, out_dir);
     fs::resize_file(file, bytes);
     next = std::min(runs_found, total);
     res.runs_resumed = next;
-  } else if (fs::exists(file)) {
+  } else if (fs::exists(file) && !opt.resume) {
     throw Error(ErrorKind::bad_input, file.string() + " already exists: use --resume to continue it or another --out");
+  } else {
+    write_header_file(file, runs_header(c).dump() + "\n");  // absent, or empty from a kill before any header
   }
-  std::ofstream out(file, std::ios::binary | std::ios::app);
-  if (!out) throw Error(ErrorKind::runtime, "cannot write " + file.string());
-  if (next == 0 && fs::file_size(file) == 0) out << runs_header(c).dump() << '\n';
   write_file_atomic((fs::path(out_dir) / "campaign.json").string(), c.resolved.dump(2) + "\n");  // for replay
+  AppendFile out(file);
 
   std::unique_ptr<oneapi::tbb::global_control> gc;
   if (opt.threads > 0)
     gc = std::make_unique<oneapi::tbb::global_control>(oneapi::tbb::global_control::max_allowed_parallelism,
                                                        static_cast<std::size_t>(opt.threads));
   const std::size_t nc = c.cases.size();
-  constexpr std::uint64_t kBlockRuns = 64;  // records are written and flushed per block
+  constexpr std::uint64_t kBlockRuns = 64;  // records are written and synced per block
   std::vector<std::string> lines;
+  std::string block;
   const std::uint64_t started_at = next;
   while (next < total) {
+    if (opt.stop_requested && opt.stop_requested->load() != 0) {
+      res.interrupted = true;
+      break;
+    }
     const std::uint64_t end = std::min(total, next + kBlockRuns);
     const std::size_t items = static_cast<std::size_t>(end - next) * nc;
     lines.assign(items, std::string());
@@ -437,9 +482,9 @@ RunnerResult run_campaign(const Campaign& c, const std::string& out_dir, const R
     } else {
       oneapi::tbb::parallel_for(std::size_t(0), items, one);
     }
-    for (const std::string& l : lines) out << l;
-    out.flush();
-    if (!out) throw Error(ErrorKind::runtime, "write to " + file.string() + " failed");
+    block.clear();
+    for (const std::string& l : lines) block += l;
+    out.append_and_sync(block);
     next = end;
     if (opt.progress)
       progress_line(next, total, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), started_at);

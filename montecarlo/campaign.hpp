@@ -4,6 +4,7 @@
 // runs.jsonl in run order, so a killed campaign resumes where it stopped.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -106,6 +107,9 @@ struct RunnerOptions {
   bool resume = false;
   bool progress = false;    ///< progress lines on stderr
   std::uint64_t runs = 0;   ///< 0: the campaign's run count
+  /// Non-zero asks the runner to stop: it finishes the block in flight,
+  /// writes it and returns with `interrupted` set (a signal handler sets it).
+  const std::atomic<int>* stop_requested = nullptr;
 };
 
 struct RunnerResult {
@@ -114,12 +118,17 @@ struct RunnerResult {
   std::uint64_t failures = 0;       ///< records whose status is not `landed`
   std::uint64_t records = 0;
   double wall_time_s = 0.0;
+  bool interrupted = false;         ///< stopped by stop_requested before the last run
 };
 
 /// Runs the campaign into out_dir/runs.jsonl (header line, then one record
-/// per run and case, in run order, flushed every block). With resume, checks
-/// the header's config hash, drops a torn last line and runs only what is
-/// missing; the final bytes equal an uninterrupted run's. Throws
+/// per run and case, in run order). The header reaches the disk (written
+/// through a temporary name and synced) before the first run starts, and
+/// every block of records is written and synced before the next begins, so
+/// a folder killed at any moment resumes. With resume, checks the header
+/// against this campaign, drops an incomplete last run and runs only what is
+/// missing; the final bytes equal an uninterrupted run's. A resume of a
+/// folder whose runs.jsonl is empty starts it afresh. Throws
 /// Error (montecarlo/error.hpp) of kind bad_input for a resume that does not
 /// match (or an existing file without resume), of kind runtime on I/O problems.
 RunnerResult run_campaign(const Campaign& c, const std::string& out_dir, const RunnerOptions& opt);

@@ -43,16 +43,42 @@ std::vector<ConfigProblem> unique(std::vector<ConfigProblem> ps) {
 ConfigError::ConfigError(std::vector<ConfigProblem> problems)
     : Error(ErrorKind::bad_input, join_messages(unique(problems))), problems_(unique(std::move(problems))) {}
 
+json parse_json_text(const std::string& text, const std::string& label) {
+  // Depth first, outside strings: a 100,000-deep array would exhaust the stack
+  // in the library's recursion before any message could be written.
+  int depth = 0;
+  std::size_t line = 1;
+  bool in_string = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c == '\n') ++line;
+    if (in_string) {
+      if (c == '\\') ++i;
+      else if (c == '"') in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > kMaxJsonDepth)
+        throw ConfigError({{label, "", "JSON nested at most " + std::to_string(kMaxJsonDepth) + " levels deep",
+                            "deeper nesting at line " + std::to_string(line)}});
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+  try {
+    return json::parse(text);
+  } catch (const json::exception& e) {  // syntax errors, and numbers such as 1e400 that overflow a double
+    throw ConfigError({{label, "", "valid JSON", std::string("a syntax error: ") + e.what()}});
+  }
+}
+
 json read_json_file(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
   if (!f) throw ConfigError({{path, "", "a readable JSON file", "a file that cannot be opened"}});
   std::stringstream ss;
   ss << f.rdbuf();
-  try {
-    return json::parse(ss.str());
-  } catch (const json::parse_error& e) {
-    throw ConfigError({{path, "", "valid JSON", std::string("a syntax error: ") + e.what()}});
-  }
+  if (f.bad()) throw ConfigError({{path, "", "a readable JSON file", "a read error (is it a directory?)"}});
+  return parse_json_text(ss.str(), path);
 }
 
 std::string config_hash(const json& j) {

@@ -33,6 +33,15 @@ class ConfigError : public Error {
   std::vector<ConfigProblem> problems_;
 };
 
+/// Inputs nested deeper than this are refused before they are parsed: no
+/// configuration comes near it, and the JSON library recurses per level.
+inline constexpr int kMaxJsonDepth = 64;
+
+/// Parses JSON text from outside the program. Throws ConfigError labelled
+/// `label` for a syntax error, a number out of range of a double, or nesting
+/// deeper than kMaxJsonDepth; never a JSON library exception.
+nlohmann::json parse_json_text(const std::string& text, const std::string& label = "");
+
 /// Reads a JSON file. Throws ConfigError naming the file on I/O or syntax errors.
 nlohmann::json read_json_file(const std::string& path);
 

@@ -39,14 +39,22 @@ json run_summary(const json& record, const SummarySource& src) {
 }
 
 void write_file_atomic(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
+  const std::filesystem::path target(path);
+  const std::string tmp = (target.parent_path() / ("." + target.filename().string() + ".tmp")).string();
+  bool ok = false;
   {
     std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) throw Error(ErrorKind::runtime, "cannot write " + tmp);
-    f.write(text.data(), static_cast<std::streamsize>(text.size()));
-    if (!f.flush()) throw Error(ErrorKind::runtime, "cannot write " + tmp);
+    if (f) {
+      f.write(text.data(), static_cast<std::streamsize>(text.size()));
+      ok = static_cast<bool>(f.flush());
+    }
   }
-  std::filesystem::rename(tmp, path);
+  std::error_code ec;
+  if (ok) std::filesystem::rename(tmp, path, ec);
+  if (!ok || ec) {
+    std::filesystem::remove(tmp, ec);  // a failed write leaves nothing behind
+    throw Error(ErrorKind::runtime, "cannot write " + path + (std::filesystem::is_directory(path) ? " (it is a directory)" : ""));
+  }
 }
 
 json static_provenance() {
@@ -69,33 +77,148 @@ json static_provenance() {
   return p;
 }
 
-void read_runs_file(const std::string& dir, const std::function<void(const json&)>& on_header,
-                    const std::function<void(const json&)>& on_record) {
-  const std::filesystem::path file = std::filesystem::path(dir) / "runs.jsonl";
-  std::ifstream f(file, std::ios::binary);
-  if (!f) throw Error(ErrorKind::bad_input, file.string() + ": cannot be read (is " + dir + " a campaign output directory?)");
-  std::string line;
-  json header;
-  try {
-    if (!std::getline(f, line)) throw std::runtime_error("empty");
-    header = json::parse(line);
-  } catch (const std::exception&) {
-    throw Error(ErrorKind::bad_input, file.string() + ": the first line is not a runs header");
+namespace {
+
+/// A runs file's line and key in an error: "FILE:LINE: /key: expected …, got …".
+[[noreturn]] void runs_error(const std::string& file, std::size_t line, const std::string& what) {
+  throw Error(ErrorKind::bad_input, file + ":" + std::to_string(line) + ": " + what);
+}
+
+std::string got(const json& j) {
+  std::string s = j.dump();
+  if (s.size() > 60) s = s.substr(0, 57) + "...";
+  return s;
+}
+
+void check_header(const json& h, const std::string& file) {
+  if (!h.is_object()) runs_error(file, 1, "expected a runs header object, got " + got(h));
+  if (!h.contains("kind") || h["kind"] != "pfmc_runs_header")
+    runs_error(file, 1, "/kind: expected \"pfmc_runs_header\" (is this a runs file?), got " +
+                            (h.contains("kind") ? got(h["kind"]) : std::string("nothing")));
+  const auto need = [&](const char* key, const char* what, bool (*ok)(const json&)) {
+    if (!h.contains(key)) runs_error(file, 1, std::string("/") + key + ": expected " + what + ", got nothing");
+    if (!ok(h[key])) runs_error(file, 1, std::string("/") + key + ": expected " + what + ", got " + got(h[key]));
+  };
+  need("campaign", "a string", [](const json& v) { return v.is_string(); });
+  need("seed", "a non-negative integer", [](const json& v) { return v.is_number_unsigned(); });
+  need("configured_runs", "a non-negative integer", [](const json& v) { return v.is_number_unsigned(); });
+  need("config_hash", "a string", [](const json& v) { return v.is_string(); });
+  need("dispersion_hash", "a string", [](const json& v) { return v.is_string(); });
+  need("provenance", "an object with a model_hash string",
+       [](const json& v) { return v.is_object() && v.contains("model_hash") && v["model_hash"].is_string(); });
+  need("cases", "a non-empty array of distinct case names", [](const json& v) {
+    if (!v.is_array() || v.empty()) return false;
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      if (!v[i].is_string()) return false;
+      for (std::size_t k = 0; k < i; ++k)
+        if (v[k] == v[i]) return false;
+    }
+    return true;
+  });
+  if (h.contains("primary_endpoints")) need("primary_endpoints", "an array of names", [](const json& v) {
+      if (!v.is_array()) return false;
+      for (const json& e : v)
+        if (!e.is_string()) return false;
+      return true;
+    });
+}
+
+bool number_or_null(const json& v) { return v.is_number() || v.is_null(); }
+
+/// Every field of the table a record must carry, with the JSON type its summary reads.
+void check_record(const json& r, const std::string& file, std::size_t line) {
+  for (const RecordField& f : record_fields()) {
+    if (f.origin == FieldOrigin::derived) continue;
+    const std::string key(f.name);
+    if (!r.contains(key)) runs_error(file, line, "/" + key + ": expected the record field " + key + ", got nothing");
+    const json& v = r[key];
+    std::string want;
+    if (key == "run") {
+      if (!v.is_number_unsigned()) want = "a non-negative integer";
+    } else if (key == "case") {
+      if (!v.is_string()) want = "a case name";
+    } else if (key == "gusts" || key == "inputs") {
+      if (!v.is_object()) want = "an object";
+    } else {
+      switch (f.summarised) {
+        case Summarised::category:
+          if (!v.is_string()) want = "a name";
+          break;
+        case Summarised::per_run:
+          if (!number_or_null(v)) want = "a number or null";
+          break;
+        case Summarised::event_count:
+          if (!v.is_number_integer()) want = "an integer count";
+          break;
+        case Summarised::per_parafoil:
+          if (!v.is_array() || !std::all_of(v.begin(), v.end(), number_or_null)) want = "an array of numbers (null where undefined)";
+          break;
+        case Summarised::none: break;
+      }
+    }
+    if (!want.empty()) runs_error(file, line, "/" + key + ": expected " + want + ", got " + got(v));
   }
-  on_header(header);
+}
+
+}  // namespace
+
+RunsFileSummary read_runs_file(const std::string& dir, const std::function<void(const json&)>& on_header,
+                               const std::function<void(const json&)>& on_record) {
+  const std::filesystem::path path = std::filesystem::path(dir) / "runs.jsonl";
+  const std::string file = path.string();
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw Error(ErrorKind::bad_input, file + ": cannot be read (is " + dir + " a campaign output directory?)");
+  RunsFileSummary s;
+  std::string line;
+  if (!std::getline(f, line))
+    throw Error(ErrorKind::bad_input, file + ": empty (a campaign stopped before its header was written: run it again with --resume)");
+  if (f.eof()) runs_error(file, 1, "the header line is incomplete (no newline)");
+  try {
+    s.header = parse_json_text(line);
+  } catch (const Error&) {
+    runs_error(file, 1, "expected a runs header, got a line that is not JSON");
+  }
+  check_header(s.header, file);
+  for (const json& c : s.header["cases"]) s.cases.push_back(c.get<std::string>());
+  on_header(s.header);
+  const std::size_t nc = s.cases.size();
+  std::uintmax_t pos = line.size() + 1;
+  s.complete_bytes = pos;
   std::size_t lineno = 1;
   while (std::getline(f, line)) {
     ++lineno;
-    if (line.empty()) continue;
+    if (f.eof()) {  // no newline: a record still being written, or torn by a kill
+      s.torn_last_line = true;
+      break;
+    }
     json r;
     try {
-      r = json::parse(line);
-    } catch (const json::exception&) {
-      if (f.peek() == EOF) break;  // a torn last line of a running or killed campaign
-      throw Error(ErrorKind::bad_input, file.string() + ":" + std::to_string(lineno) + ": not JSON");
+      r = parse_json_text(line);
+    } catch (const Error&) {
+      runs_error(file, lineno, "expected a run record, got a line that is not JSON");
+    }
+    if (!r.is_object()) runs_error(file, lineno, "expected a run record object, got " + got(r));
+    check_record(r, file, lineno);
+    const std::uint64_t run = r["run"].get<std::uint64_t>();
+    const std::string& name = r["case"].get_ref<const std::string&>();
+    const auto k = std::find(s.cases.begin(), s.cases.end(), name);
+    if (k == s.cases.end()) runs_error(file, lineno, "/case: \"" + name + "\" is not one of the header's cases");
+    const std::uint64_t want_run = s.records / nc;
+    const std::size_t want_case = static_cast<std::size_t>(s.records % nc), has_case = static_cast<std::size_t>(k - s.cases.begin());
+    if (run != want_run || has_case != want_case) {
+      const bool behind = run < want_run || (run == want_run && has_case < want_case);
+      runs_error(file, lineno,
+                 "/run: expected run " + std::to_string(want_run) + " case " + s.cases[want_case] + ", got run " +
+                     std::to_string(run) + " case " + name +
+                     (behind ? " (a duplicate or a record out of order)" : " (a gap: records are missing before it)"));
     }
     on_record(r);
+    pos += line.size() + 1;
+    ++s.records;
+    if (s.records % nc == 0) s.complete_bytes = pos;
   }
+  s.complete_runs = s.records / nc;
+  return s;
 }
 
 }  // namespace pfmc

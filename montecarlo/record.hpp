@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -35,13 +36,30 @@ nlohmann::json run_summary(const nlohmann::json& record, const SummarySource& so
 /// rename, so a reader never sees half a file. Throws Error (kind runtime).
 void write_file_atomic(const std::string& path, const std::string& text);
 
-/// Reads DIR/runs.jsonl for the analysis commands: `on_header` gets the
-/// header line, then `on_record` each record in file order. A torn last line
-/// (a running or killed campaign) is ignored. Throws Error (bad_input) naming
-/// the file (and line) when it cannot be read, its first line is not a
-/// header, or a line before the last is not JSON.
-void read_runs_file(const std::string& dir, const std::function<void(const nlohmann::json&)>& on_header,
-                    const std::function<void(const nlohmann::json&)>& on_record);
+/// What read_runs_file found besides the records themselves.
+struct RunsFileSummary {
+  nlohmann::json header;            ///< the checked header line
+  std::vector<std::string> cases;   ///< the header's case names, in record order
+  std::uint64_t records = 0;        ///< complete record lines
+  std::uint64_t complete_runs = 0;  ///< runs with a record for every case
+  /// Bytes from the start of the file through the last complete run: what a
+  /// resume keeps.
+  std::uintmax_t complete_bytes = 0;
+  bool torn_last_line = false;      ///< a last line without its newline (a running or killed campaign), ignored
+};
+
+/// Reads DIR/runs.jsonl, the one reader behind report, compare, export and
+/// --resume, with one policy (docs/report-schema.md §2): `on_header` gets the
+/// checked header line, then `on_record` each record in file order. A last
+/// line without its newline is a record still being written: ignored and
+/// flagged. Everything else is bad input (Error, kind bad_input) naming the
+/// file, the line and the key: an empty file, a header without one of its
+/// keys or with a key of the wrong type, a line that is not JSON, a record
+/// of a case the header does not list, a record out of order (a duplicate or
+/// a gap: records come in run order, the header's cases in turn), a record
+/// without one of the table's fields or with one of the wrong type.
+RunsFileSummary read_runs_file(const std::string& dir, const std::function<void(const nlohmann::json&)>& on_header,
+                               const std::function<void(const nlohmann::json&)>& on_record);
 
 /// pfmc version and commit, compiler, Boost/TBB/Eigen versions. Holds no clock
 /// fields, so files that must be byte-identical across runs can carry it.

@@ -15,6 +15,15 @@ using namespace detail;
 
 namespace {
 
+bool valid_pointer(const std::string& p) {
+  try {
+    (void)json::json_pointer(p);
+    return true;
+  } catch (const json::exception&) {
+    return false;
+  }
+}
+
 /// "formation/rho0" of "/formation/rho0": the name a grid point shows.
 std::string leaf(const std::string& pointer) { return pointer.substr(pointer.find_last_of('/') + 1); }
 
@@ -103,8 +112,17 @@ Sweep load_sweep(const std::string& path) {
         else if (it.key() == "/dispersions" || it.key() == "/dispersions/")
           rd.fail(ptr, "a pointer below /dispersions, e.g. /dispersions/mean_wind/speed_mps", "\"" + it.key() + "\"");
         else if (!it.value().is_array() || it.value().empty()) rd.fail(ptr, "a non-empty array of values", show(it.value()));
+        else if (!valid_pointer(it.key()))
+          rd.fail(ptr, "a JSON pointer (RFC 6901: \"~\" only as ~0 or ~1)", "\"" + it.key() + "\"");
         else axes.push_back({it.key(), it.value().get<std::vector<json>>()});
       }
+    double settings = 1.0;
+    for (const auto& ax : axes) settings *= static_cast<double>(ax.second.size());
+    if (settings > static_cast<double>(kHardMaxSweepSettings)) {
+      rd.fail("/grid", "a grid of at most " + std::to_string(kHardMaxSweepSettings) + " settings",
+              std::to_string(static_cast<long long>(settings)) + " settings");
+      axes.clear();
+    }
     // Cartesian product, first axis slowest.
     std::vector<std::size_t> idx(axes.size(), 0);
     while (!axes.empty()) {

@@ -26,6 +26,14 @@ struct Sweep {
   nlohmann::json resolved;          ///< the sweep file with its campaign inlined
 };
 
+/// `pfmc sweep` runs a grid of more settings than this only with --force:
+/// each setting multiplies the campaign's cost, and a typo in a grid
+/// (a value list pasted twice, an extra axis) is more likely than a study of
+/// that size.
+inline constexpr std::size_t kMaxSweepSettings = 256;
+/// No sweep expands beyond this many settings, --force or not.
+inline constexpr std::size_t kHardMaxSweepSettings = 100000;
+
 /// Reads a sweep file: {"kind": "sweep", "name", "campaign": path or inline,
 /// "case": the campaign case to start from, "runs" (optional), "grid":
 /// {"/json/pointer": [values…]} or "settings": [{"name", "patch"}], "objective": [...]}.
