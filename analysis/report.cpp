@@ -50,6 +50,10 @@ struct CaseAcc {
   std::int64_t engaged = 0, struck = 0, struck_unseen = 0;
   std::map<std::string, std::int64_t> strike_phases;
   SensitivityData sens;
+  // Why values are missing: per metric, the statuses of the runs without one;
+  // for the CEP, the statuses of the parafoils without a landing error.
+  std::map<std::string, std::map<std::string, std::int64_t>> missing_by_status;
+  std::map<std::string, std::int64_t> landing_excluded;
 
   void add(const json& r) {
     ++records;
@@ -66,7 +70,12 @@ struct CaseAcc {
       }
     ++status[r.value("status", "unknown")];
     for (const RecordEvent& e : record_events()) events[std::string(e.name)] += e.occurred(r);
-    for (const RecordField* f : summarised_metrics()) metric[std::string(f->name)].push_back(metric_value(*f, r));
+    const std::string run_status = r.value("status", "unknown");
+    for (const RecordField* f : summarised_metrics()) {
+      const double v = metric_value(*f, r);
+      metric[std::string(f->name)].push_back(v);
+      if (std::isnan(v)) ++missing_by_status[std::string(f->name)][run_status];
+    }
     for (const RecordField& f : record_fields()) {
       if (f.summarised != Summarised::per_parafoil) continue;
       const std::string key(f.name);
@@ -81,6 +90,9 @@ struct CaseAcc {
         if (key == kLandingError && !std::isnan(e)) {
           radial.push_back(e);
           radial_by_run.back().push_back(e);
+        } else if (key == kLandingError) {
+          const json& ps = r["parafoil_status"];
+          ++landing_excluded[ps.is_array() && i < ps.size() && ps[i].is_string() ? ps[i].get<std::string>() : std::string("unknown")];
         }
       }
     }
@@ -169,7 +181,11 @@ json case_json(const CaseAcc& a, const std::string& dir, const std::string& name
   c["runs"] = a.records;
   c["status_counts"] = a.status;
   json m;
-  for (const auto& [k, v] : a.metric) m[k] = summary_json(v);
+  for (const auto& [k, v] : a.metric) {
+    m[k] = summary_json(v);
+    const auto why = a.missing_by_status.find(k);
+    m[k]["missing_by_status"] = why == a.missing_by_status.end() ? json::object() : json(why->second);
+  }
   for (const auto& [k, pp] : a.per_parafoil)
     for (std::size_t i = 0; i < pp.size(); ++i) m[per_parafoil_key(*find_record_field(k), i)] = summary_json(pp[i]);
   c["metrics"] = m;
@@ -193,6 +209,7 @@ json case_json(const CaseAcc& a, const std::string& dir, const std::string& name
   c["landing"] = {{"cep50_m", v(c50.estimate)}, {"cep50_ci_low_m", v(c50.low)}, {"cep50_ci_high_m", v(c50.high)},
                   {"cep90_m", v(c90.estimate)}, {"cep90_ci_low_m", v(c90.low)}, {"cep90_ci_high_m", v(c90.high)},
                   {"landings", a.radial.size()},
+                  {"excluded_by_status", a.landing_excluded},
                   {"ci_method", "Woodruff interval with the cluster-robust standard error over runs"}};
   if (with_worst) {
     c["worst_runs"] = {{"by_min_separation", worst_json(a.by_separation, true, dir, name)},

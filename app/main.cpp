@@ -100,29 +100,50 @@ int report_error(const std::exception& e) {
 
 void write_atomic(const fs::path& path, const std::string& content) { pfmc::write_file_atomic(path.string(), content); }
 
-/// Collects trajectory.csv rows in memory (the core stays free of I/O).
+/// Streams trajectory.csv rows to DIR/.trajectory.csv.tmp as the run goes
+/// (a long run's rows never live in memory) and renames it into place when
+/// the run is done; a run that fails leaves no partial file behind.
 class CsvTrajectory final : public pfmc::StepObserver {
  public:
-  CsvTrajectory() {
-    out_ = "t_s,parafoil,x_m,y_m,z_m,terrain_m,heading_deg,gamma_deg,airspeed_mps,bank_deg,wind_x_mps,wind_y_mps,wind_z_mps,"
-           "vt_x,vt_y,vp_x,vp_y,vg_x,vg_y,formation_error_m,phase\n";
+  explicit CsvTrajectory(const fs::path& dir) : path_(dir / "trajectory.csv"), tmp_(dir / ".trajectory.csv.tmp") {
+    out_.open(tmp_, std::ios::binary | std::ios::trunc);
+    if (!out_) throw pfmc::Error(pfmc::ErrorKind::runtime, "cannot write " + tmp_.string());
+    out_ << "t_s,parafoil,x_m,y_m,z_m,terrain_m,heading_deg,gamma_deg,airspeed_mps,bank_deg,wind_x_mps,wind_y_mps,wind_z_mps,"
+            "vt_x,vt_y,vp_x,vp_y,vg_x,vg_y,formation_error_m,phase\n";
+  }
+  CsvTrajectory(const CsvTrajectory&) = delete;
+  CsvTrajectory& operator=(const CsvTrajectory&) = delete;
+  ~CsvTrajectory() override {
+    if (!committed_) {
+      out_.close();
+      std::error_code ec;
+      fs::remove(tmp_, ec);
+    }
   }
   void on_step(const pfmc::StepSample& s) override {
     constexpr double deg = 180.0 / pfmc::kPi;
     const pfmc::VehicleState& v = *s.state;
     char buf[512];
-    std::snprintf(buf, sizeof buf,
+    const int len = std::snprintf(buf, sizeof buf,
                   "%.2f,%d,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%s\n",
                   s.t_s, s.parafoil, v.p_m.x(), v.p_m.y(), v.p_m.z(), s.terrain_m, v.heading_rad * deg,
                   v.gamma_rad * deg, v.airspeed_mps, s.bank_rad * deg, s.wind_mps.x(), s.wind_mps.y(), s.wind_z_mps, s.svv.v_t.x(),
                   s.svv.v_t.y(), s.svv.v_p.x(), s.svv.v_p.y(), s.svv.v_g.x(), s.svv.v_g.y(), s.formation_error_m,
                   pfmc::phase_name(s.phase));
-    out_ += buf;
+    out_.write(buf, std::min<std::streamsize>(len, static_cast<std::streamsize>(sizeof buf - 1)));
   }
-  const std::string& text() const { return out_; }
+  /// The run is done: trajectory.csv appears whole.
+  void commit() {
+    out_.close();
+    if (!out_) throw pfmc::Error(pfmc::ErrorKind::runtime, "write to " + tmp_.string() + " failed (disk full?)");
+    fs::rename(tmp_, path_);
+    committed_ = true;
+  }
 
  private:
-  std::string out_;
+  fs::path path_, tmp_;
+  std::ofstream out_;
+  bool committed_ = false;
 };
 
 /// Bad input: an Error of kind bad_input (exit 2).
@@ -352,8 +373,8 @@ int cmd_campaign(const CampaignArgs& a) {
 
 /// Writes a run folder: trajectory.csv, summary.json (one shape for simulate
 /// and replay, pfmc::run_summary) and schema.json.
-void write_run_folder(const fs::path& out, const CsvTrajectory& traj, const json& summary) {
-  write_atomic(out / "trajectory.csv", traj.text());
+void write_run_folder(const fs::path& out, CsvTrajectory& traj, const json& summary) {
+  traj.commit();
   write_atomic(out / "summary.json", summary.dump(2) + "\n");
   write_schema(out);
 }
@@ -377,8 +398,8 @@ int cmd_replay(const std::string& dir, const std::string& run_text, const std::s
     }
   }
   const std::string out = out_arg.empty() ? (fs::path(dir) / ("replay_" + c.cases[k].name + "_" + std::to_string(run))).string() : out_arg;
-  fs::create_directories(out);
-  CsvTrajectory traj;
+  const pfmc::FolderLock lock(out, g_command_line);
+  CsvTrajectory traj(out);
   const json rec = pfmc::simulate_record(c, run, k, &traj);
   pfmc::SummarySource src{"replay", cfile.string(), pfmc::case_scenario_json(c, k),
                           pfmc::runs_header(c)["config_hash"].get<std::string>(), c.seed};
@@ -402,7 +423,7 @@ int cmd_simulate(const std::string& file, const std::string& gusts, std::uint64_
   const pfmc::FolderLock lock(out_dir, g_command_line);
 
   const pfmc::RunInputs inputs = pfmc::nominal_inputs(sc, seed);
-  CsvTrajectory traj;
+  CsvTrajectory traj(out_dir);
   const pfmc::RunResult r = pfmc::simulate(sc, inputs, &traj, pfmc::step_isa());
   // Run 0 of the case "nominal": the scenario's own inputs, no dispersion.
   const json rec = pfmc::run_record(r, 0, "nominal", sc.gusts, inputs, pfmc::nominal_draws(sc));

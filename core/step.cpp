@@ -1051,6 +1051,11 @@ RunResult finish(const Model& m, State& s) {
   for (int i = 0; i < n; ++i) max_turn_accel = std::max(max_turn_accel, s.max_turn_accel_seen_mps2[i]);
   r.max_bank_deg = std::atan(max_turn_accel / kGravity_mps2) * 180.0 / kPi;
 
+  // A touchdown whose landing error overflowed (a release 1e300 m away) is not a landing.
+  for (int i = 0; i < n; ++i)
+    if ((r.parafoil_status[i] == RunStatus::landed || r.parafoil_status[i] == RunStatus::terrain_strike) &&
+        !(std::isfinite(r.landing_error_m[i]) && r.touchdown_m[i].allFinite()))
+      r.parafoil_status[i] = RunStatus::numerical_failure;
   r.status = RunStatus::landed;
   for (RunStatus st : r.parafoil_status)
     if (st == RunStatus::numerical_failure) r.status = RunStatus::numerical_failure;

@@ -190,6 +190,19 @@ Scenario parse_scenario(const json& j, const std::string& file) {
     sc.vehicles.push_back(v);
     sc.release.push_back(rs);
   }
+  for (int i = 0; i < sc.n_parafoils; ++i)
+    if (sc.vehicles[i].response_time_s < sc.dt_s) {
+      const std::string ptr = pj[i].contains("vehicle") && pj[i]["vehicle"].contains("response_time_s")
+                                  ? "/parafoils/" + std::to_string(i) + "/vehicle/response_time_s"
+                                  : std::string("/vehicle/response_time_s");
+      rd.fail(ptr, "a response time of at least dt_s (" + fmt(sc.dt_s) + " s): a faster lag is not resolved by the step",
+              fmt(sc.vehicles[i].response_time_s));
+      break;
+    }
+  if (sc.dt_s > 0.0 && sc.time_limit_s / sc.dt_s > kMaxSteps)
+    rd.fail("/time_limit_s", "at most " + fmt(kMaxSteps) + " steps of dt_s (time_limit_s / dt_s; here dt_s = " + fmt(sc.dt_s) +
+                                 " s allows " + fmt(kMaxSteps * sc.dt_s) + " s)",
+            fmt(sc.time_limit_s) + " s, " + fmt(sc.time_limit_s / sc.dt_s) + " steps");
   if (std::isnan(sc.collision_distance_m)) sc.collision_distance_m = sc.vehicles[0].canopy_span_m;
   if (sc.near_miss_distance_m <= sc.collision_distance_m)
     rd.fail("/near_miss_distance_m", "a distance larger than collision_distance_m (" + fmt(sc.collision_distance_m) + ")",

@@ -33,6 +33,12 @@ class ConfigError : public Error {
   std::vector<ConfigProblem> problems_;
 };
 
+/// A scenario may take at most this many steps (time_limit_s / dt_s). A drop
+/// from any altitude a cargo aircraft releases at lands well within the
+/// default 1500 s (15,000 steps of 0.1 s); the cap bounds one run's work to
+/// about a second of simulation per parafoil.
+inline constexpr double kMaxSteps = 1e6;
+
 /// Inputs nested deeper than this are refused before they are parsed: no
 /// configuration comes near it, and the JSON library recurses per level.
 inline constexpr int kMaxJsonDepth = 64;

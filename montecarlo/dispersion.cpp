@@ -63,7 +63,43 @@ double Distribution::sample(Engine& e) const {
 
 namespace {
 
-Distribution read_distribution(Reader& rd, const json& j, const std::string& ptr, const Range& range) {
+Distribution read_distribution_unchecked(Reader& rd, const json& j, const std::string& ptr, const Range& range);
+
+/// How wide a distribution over an unbounded quantity may be before the
+/// draws stop describing a parafoil drop (a release 10^300 m away): its
+/// values within ±max_abs, its standard deviation at most max_std.
+struct Spread {
+  double max_abs = kInf;
+  double max_std = kInf;
+};
+/// Release and peak offsets in m: 20 km and a 5 km deviation are beyond any drop zone's errors.
+const Spread kSpreadPosition{20000.0, 5000.0};
+
+Distribution read_distribution(Reader& rd, const json& j, const std::string& ptr, const Range& range, const Spread& spread) {
+  Distribution d = read_distribution_unchecked(rd, j, ptr, range);
+  const auto within = [&](double v, const std::string& key) {
+    if (std::isfinite(v) && std::abs(v) > spread.max_abs)
+      rd.fail(ptr + key, "a value within ±" + fmt(spread.max_abs) + " (wider draws no longer describe a parafoil drop)", fmt(v));
+  };
+  switch (d.kind) {
+    case Distribution::Kind::fixed: within(d.value, j.is_number() ? "" : "/value"); break;
+    case Distribution::Kind::uniform: within(d.min, "/min"), within(d.max, "/max"); break;
+    case Distribution::Kind::normal:
+    case Distribution::Kind::truncated_normal:
+      within(d.mean, "/mean");
+      if (d.kind == Distribution::Kind::truncated_normal) within(d.min, "/min"), within(d.max, "/max");
+      if (d.stddev > spread.max_std)
+        rd.fail(ptr + "/std", "a standard deviation of at most " + fmt(spread.max_std) +
+                                  " (wider draws no longer describe a parafoil drop)", fmt(d.stddev));
+      break;
+    case Distribution::Kind::choice:
+      for (std::size_t k = 0; k < d.values.size(); ++k) within(d.values[k], "/values/" + std::to_string(k));
+      break;
+  }
+  return d;
+}
+
+Distribution read_distribution_unchecked(Reader& rd, const json& j, const std::string& ptr, const Range& range) {
   Distribution d;
   if (j.is_number()) {
     d.value = rd.number_value(j, ptr, range, 0.0);
@@ -124,8 +160,12 @@ Distribution read_distribution(Reader& rd, const json& j, const std::string& ptr
       if (!w.is_array() || w.size() != d.values.size()) {
         rd.fail(ptr + "/weights", "an array of " + std::to_string(d.values.size()) + " weights", show(w));
       } else {
-        for (std::size_t k = 0; k < w.size(); ++k)
+        double sum = 0.0;
+        for (std::size_t k = 0; k < w.size(); ++k) {
           d.weights.push_back(rd.number_value(w[k], ptr + "/weights/" + std::to_string(k), kNonNegative, 1.0));
+          sum += d.weights.back();
+        }
+        if (!(sum > 0.0)) rd.fail(ptr + "/weights", "at least one positive weight", show(w));
       }
     }
   }
@@ -139,8 +179,9 @@ Dispersions parse_dispersions(const json& j, const std::string& file, const std:
   Reader rd(file, problems);
   Dispersions d;
   if (!rd.object(j, pointer, {"mean_wind", "terrain", "release", "vehicle"})) return d;
-  auto dist = [&](const json& obj, const char* key, const std::string& ptr, Distribution& out, const Range& r) {
-    if (obj.contains(key)) out = read_distribution(rd, obj[key], ptr + "/" + key, r);
+  auto dist = [&](const json& obj, const char* key, const std::string& ptr, Distribution& out, const Range& r,
+                  const Spread& spread = {}) {
+    if (obj.contains(key)) out = read_distribution(rd, obj[key], ptr + "/" + key, r, spread);
     return obj.contains(key);
   };
   if (j.contains("mean_wind")) {
@@ -159,7 +200,7 @@ Dispersions parse_dispersions(const json& j, const std::string& file, const std:
                          "aim_clearance_m", "max_height_at_aim_m", "release_clearance_m"})) {
       dist(t, "peak_height_scale", p, d.peak_height_scale, {0.0, 10.0, true, false});
       dist(t, "peak_scale_scale", p, d.peak_scale_scale, {0.0, 10.0, true, false});
-      dist(t, "peak_position_m", p, d.peak_position_m, kAny);
+      dist(t, "peak_position_m", p, d.peak_position_m, kAny, kSpreadPosition);
       d.aim_clearance_m = rd.number(t, "aim_clearance_m", p, d.aim_clearance_m, kNonNegative);
       d.max_height_at_aim_m = rd.number(t, "max_height_at_aim_m", p, d.max_height_at_aim_m, kNonNegative);
       d.release_clearance_m = rd.number(t, "release_clearance_m", p, d.release_clearance_m, kNonNegative);
@@ -248,10 +289,10 @@ Dispersions parse_dispersions(const json& j, const std::string& file, const std:
     const std::string p = pointer + "/release";
     const json& r = j["release"];
     if (rd.object(r, p, {"position_m", "altitude_m", "heading_deg", "airspeed_mps"})) {
-      dist(r, "position_m", p, d.release_position_m, kAny);
-      dist(r, "altitude_m", p, d.release_altitude_m, kAny);
-      dist(r, "heading_deg", p, d.release_heading_deg, kAny);
-      dist(r, "airspeed_mps", p, d.release_airspeed_mps, kAny);
+      dist(r, "position_m", p, d.release_position_m, kAny, kSpreadPosition);
+      dist(r, "altitude_m", p, d.release_altitude_m, kAny, {2000.0, 1000.0});
+      dist(r, "heading_deg", p, d.release_heading_deg, kAny, {360.0, 180.0});
+      dist(r, "airspeed_mps", p, d.release_airspeed_mps, kAny, {10.0, 5.0});
     }
   }
   if (j.contains("vehicle")) {
