@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -73,6 +74,7 @@ json parse_json_text(const std::string& text, const std::string& label) {
 }
 
 json read_json_file(const std::string& path) {
+  if (std::filesystem::is_directory(path)) throw ConfigError({{path, "", "a readable JSON file", "a directory"}});
   std::ifstream f(path, std::ios::binary);
   if (!f) throw ConfigError({{path, "", "a readable JSON file", "a file that cannot be opened"}});
   std::stringstream ss;

@@ -50,10 +50,12 @@ pfmc_test(test_single_parafoil LABELS behaviour)
 pfmc_test(test_paper_scenario LABELS behaviour)
 pfmc_test(test_large_formation LABELS behaviour)
 pfmc_test(test_cli LABELS cli)
+pfmc_test(test_bad_input LABELS cli)
 add_dependencies(test_cli pfmc)
 pfmc_test(test_allocation LABELS unit)
 pfmc_test(test_campaign LABELS campaign)
 pfmc_test(test_reproduce LABELS campaign)
+pfmc_test(test_interrupt LABELS campaign)
 # The golden runs once more under each narrower instruction set of the step
 # loop's lanes (where the processor runs it, else under the widest it does).
 foreach(isa generic avx2)
