@@ -11,6 +11,8 @@ endif()
 
 option(PFMC_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(PFMC_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(PFMC_FUZZ "Build the libFuzzer targets (clang only) instead of the program, tests and benchmarks" OFF)
+set(PFMC_SANITIZE "" CACHE STRING "Sanitizers for every target: address,undefined or thread (empty: none)")
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(TBB REQUIRED)
@@ -31,6 +33,24 @@ endif()
 # reassociation (no -ffast-math), and -ffp-contract=off forbids fusing a
 # multiply and an add even where an instruction set with FMA is enabled (the
 # step loop's AVX-512 build), so every build rounds every operation alike.
+# Sanitizer builds (CMakePresets.json: asan, tsan) instrument every target and
+# stop at the first report; link-time optimisation is off there, it only slows
+# the build and blurs the reports.
+if(PFMC_SANITIZE)
+  add_compile_options(-fsanitize=${PFMC_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${PFMC_SANITIZE})
+  set(CMAKE_INTERPROCEDURAL_OPTIMIZATION OFF)
+endif()
+if(PFMC_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "PFMC_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+  set(CMAKE_INTERPROCEDURAL_OPTIMIZATION OFF)
+  set(PFMC_BUILD_TESTS OFF)
+  set(PFMC_BUILD_BENCH OFF)
+endif()
 include(CheckIPOSupported)
 check_ipo_supported(RESULT PFMC_IPO_SUPPORTED OUTPUT PFMC_IPO_ERROR)
 if(PFMC_IPO_SUPPORTED AND NOT DEFINED CMAKE_INTERPROCEDURAL_OPTIMIZATION)
@@ -45,6 +65,10 @@ target_compile_options(pfmc_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
 
 add_subdirectory(core)
 add_subdirectory(montecarlo)
+if(PFMC_FUZZ)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 add_subdirectory(analysis)
 add_subdirectory(app)
 

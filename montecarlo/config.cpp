@@ -77,10 +77,16 @@ json read_json_file(const std::string& path) {
   if (std::filesystem::is_directory(path)) throw ConfigError({{path, "", "a readable JSON file", "a directory"}});
   std::ifstream f(path, std::ios::binary);
   if (!f) throw ConfigError({{path, "", "a readable JSON file", "a file that cannot be opened"}});
-  std::stringstream ss;
-  ss << f.rdbuf();
-  if (f.bad()) throw ConfigError({{path, "", "a readable JSON file", "a read error (is it a directory?)"}});
-  return parse_json_text(ss.str(), path);
+  // Read in chunks up to a cap: /dev/zero or a pipe that never ends must not take the memory.
+  std::string text;
+  char buf[65536];
+  while (f.read(buf, sizeof buf) || f.gcount() > 0) {
+    text.append(buf, static_cast<std::size_t>(f.gcount()));
+    if (text.size() > kMaxJsonBytes)
+      throw ConfigError({{path, "", "a JSON file of at most " + std::to_string(kMaxJsonBytes >> 20) + " MiB", "more"}});
+  }
+  if (f.bad()) throw ConfigError({{path, "", "a readable JSON file", "a read error"}});
+  return parse_json_text(text, path);
 }
 
 std::string config_hash(const json& j) {

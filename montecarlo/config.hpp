@@ -4,6 +4,7 @@
 // falls back to a default silently.
 #pragma once
 
+#include <cstddef>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -42,6 +43,10 @@ inline constexpr double kMaxSteps = 1e6;
 /// Inputs nested deeper than this are refused before they are parsed: no
 /// configuration comes near it, and the JSON library recurses per level.
 inline constexpr int kMaxJsonDepth = 64;
+
+/// No configuration file is larger than this (the largest shipped is 10 KB):
+/// read_json_file stops reading beyond it.
+inline constexpr std::size_t kMaxJsonBytes = std::size_t{64} << 20;
 
 /// Parses JSON text from outside the program. Throws ConfigError labelled
 /// `label` for a syntax error, a number out of range of a double, or nesting

@@ -9,6 +9,7 @@ packages=(
   libboost-dev libboost-math-dev libboost-random-dev
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev
   python3 python3-matplotlib python3-numpy python3-pandas
+  clang libclang-rt-14-dev
 )
 
 missing=()

@@ -3,6 +3,7 @@
 // line numbers and verbs, damaged runs files) ends with exit 2 and a message
 // that names the file and the JSON pointer (or the option) concerned, and
 // what was already written stays as it was.
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -437,12 +438,24 @@ std::vector<Maker> runs_file_cases() {
   return m;
 }
 
+/// With PFMC_FUZZ_CORPUS set, every JSON file a case wrote is copied there:
+/// the seed corpus of the fuzzer (scripts/fuzz.sh) starts from the bad inputs.
+void add_to_corpus(const fs::path& case_dir, const std::string& name) {
+  const char* corpus = std::getenv("PFMC_FUZZ_CORPUS");
+  if (!corpus || !*corpus) return;
+  fs::create_directories(corpus);
+  for (const auto& e : fs::recursive_directory_iterator(case_dir))
+    if (e.is_regular_file() && (e.path().extension() == ".json" || e.path().filename() == "runs.jsonl"))
+      fs::copy_file(e.path(), fs::path(corpus) / (name + "_" + e.path().filename().string()), fs::copy_options::overwrite_existing);
+}
+
 void run_all(const std::vector<Maker>& makers, const std::string& tag, std::size_t& count) {
   const fs::path root = scratch();
   for (std::size_t k = 0; k < makers.size(); ++k) {
     const fs::path d = root / (tag + std::to_string(k));
     fs::create_directories(d);
     expect_bad(makers[k](d), d);
+    add_to_corpus(d, tag + std::to_string(k));
     ++count;
   }
 }
