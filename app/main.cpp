@@ -196,7 +196,8 @@ int cmd_validate(const std::string& file) {
     if (j.is_object() && j.value("kind", "") == "sweep") {
       const pfmc::Sweep sw = pfmc::load_sweep(file);
       std::cout << "ok: " << file << " is a valid sweep (" << sw.campaign.cases.size() << " settings, " << sw.campaign.runs
-                << " runs)\n";
+                << " runs)" << (sw.campaign.cases.size() > pfmc::kMaxSweepSettings + 1 ? "; more than 256 settings: `pfmc sweep` needs --force" : "")
+                << "\n";
       return kExitOk;
     }
     // A campaign names a scenario; a scenario names parafoils.

@@ -294,11 +294,17 @@ json sampled_inputs(const Campaign& c, std::uint64_t run, std::size_t case_index
 }
 
 namespace {
-std::atomic<lanes::Isa> g_step_isa{lanes::widest_isa()};
+// Constant-initialised (-1: not set, the widest set this processor runs), so a
+// static initialiser elsewhere that sets it cannot run before it and be undone:
+// the sanitizer build's link order showed that a dynamic initialiser could.
+std::atomic<int> g_step_isa{-1};
 }  // namespace
 
-void set_step_isa(lanes::Isa isa) { g_step_isa.store(isa); }
-lanes::Isa step_isa() { return g_step_isa.load(); }
+void set_step_isa(lanes::Isa isa) { g_step_isa.store(static_cast<int>(isa)); }
+lanes::Isa step_isa() {
+  const int isa = g_step_isa.load();
+  return isa < 0 ? lanes::widest_isa() : static_cast<lanes::Isa>(isa);
+}
 
 json simulate_record(const Campaign& c, std::uint64_t run, std::size_t case_index, StepObserver* observer) {
   const RunDraws dr = draw_run(c.cases[case_index].dispersions, c.base, c.seed, run);
@@ -465,6 +471,8 @@ RunnerResult run_campaign(const Campaign& c, const std::string& out_dir, const R
   const std::size_t nc = c.cases.size();
   constexpr std::uint64_t kBlockRuns = 64;  // records are written and synced per block
   std::vector<std::string> lines;
+  std::vector<char> done;  // per record of the block: simulated (read through std::atomic_ref)
+  std::atomic<std::uint64_t> handed{0};
   std::string block;
   const std::uint64_t started_at = next;
   while (next < total) {
@@ -475,13 +483,26 @@ RunnerResult run_campaign(const Campaign& c, const std::string& out_dir, const R
     const std::uint64_t end = std::min(total, next + kBlockRuns);
     const std::size_t items = static_cast<std::size_t>(end - next) * nc;
     lines.assign(items, std::string());
+    done.assign(items, 0);
+    // The hand-over of a block to the workers and of each record back, as
+    // atomics in pfmc's own code. oneTBB orders both already, but inside
+    // libtbb.so, which Debian ships uninstrumented: ThreadSanitizer sees only
+    // these (scripts/sanitize.sh). One load and one store per record.
+    handed.store(next, std::memory_order_release);
     // A numerical failure is a status inside its record, never an exception.
-    auto one = [&](std::size_t k) { lines[k] = simulate_record(c, next + k / nc, k % nc).dump() + '\n'; };
+    auto one = [&](std::size_t k) {
+      (void)handed.load(std::memory_order_acquire);
+      lines[k] = simulate_record(c, next + k / nc, k % nc).dump() + '\n';
+      std::atomic_ref<char>(done[k]).store(1, std::memory_order_release);
+    };
     if (opt.threads == 1) {
       for (std::size_t k = 0; k < items; ++k) one(k);  // the serial reference path
     } else {
       oneapi::tbb::parallel_for(std::size_t(0), items, one);
     }
+    for (std::size_t k = 0; k < items; ++k)
+      if (std::atomic_ref<char>(done[k]).load(std::memory_order_acquire) != 1)
+        throw Error(ErrorKind::runtime, "internal error: record " + std::to_string(k) + " of a block was not simulated");
     block.clear();
     for (const std::string& l : lines) block += l;
     out.append_and_sync(block);

@@ -83,10 +83,12 @@ add_dependencies(test_configs pfmc)
 
 # Each kernel object defines nothing global but its kernel table: no inline
 # function, template or static constructor compiled for a wider instruction
-# set can be picked by the linker for baseline code.
+# set can be picked by the linker for baseline code. (AddressSanitizer's
+# __odr_asan markers, one per global, and the reference to the C++ exception
+# personality its instrumentation brings are not code and are passed over.)
 foreach(isa generic avx2 avx512)
   add_test(NAME lanes.${isa}_object_exports_only_its_kernel_table
-    COMMAND sh -c "out=$(nm -C --defined-only \"$1\" | awk '$2 ~ /[A-Z]/') && echo \"$out\" && test \"$(echo \"$out\" | wc -l)\" -eq 1 && echo \"$out\" | grep -q ' pfmc::lanes::${isa}::kKernels$'" sh $<TARGET_OBJECTS:pfmc_lanes_${isa}>
+    COMMAND sh -c "out=$(nm -C --defined-only \"$1\" | awk '$2 ~ /[A-Z]/ && $3 !~ /^(__odr_asan|DW[.]ref[.]__gxx_personality)/') && echo \"$out\" && test \"$(echo \"$out\" | wc -l)\" -eq 1 && echo \"$out\" | grep -q ' pfmc::lanes::${isa}::kKernels$'" sh $<TARGET_OBJECTS:pfmc_lanes_${isa}>
     COMMAND_EXPAND_LISTS)
   set_tests_properties(lanes.${isa}_object_exports_only_its_kernel_table PROPERTIES LABELS unit)
 endforeach()

@@ -12,6 +12,8 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include <boost/math/distributions/normal.hpp>
 #include <gtest/gtest.h>
@@ -503,4 +505,28 @@ TEST(EarlyStopping, StopsAtTheFirstLookThatMeetsTheTargetTheSameForAnyThreadCoun
   EXPECT_EQ(run("validate " + bad.string(), d, &err), 2);
   EXPECT_NE(err.find("/stop_when/statistic"), std::string::npos) << err;
   EXPECT_NE(err.find("/stop_when/half_width"), std::string::npos) << err;
+}
+
+TEST(ThreadSafety, ConcurrentRunsOfOneCampaignGiveTheSerialRecords) {
+  // Plain std::threads on one shared Campaign: the simulation's own shared
+  // state (the campaign, lazily built tables, the global instruction set) is
+  // exercised without oneTBB, whose hand-over ThreadSanitizer cannot see in
+  // Debian's uninstrumented library, so that scripts/sanitize.sh checks it
+  // for races with nothing suppressed. The paper campaign and the robustness
+  // campaign (terrain families, the correlated gust field, the sensed wind).
+  json robust = json::parse(slurp(fs::path(PFMC_SOURCE_DIR) / "configs/campaign_robustness.json"));
+  robust["runs"] = 8;
+  for (const json& cj : {small_campaign(77, 8), robust}) {
+    const pfmc::Campaign c = pfmc::parse_campaign(cj, "inline", (fs::path(PFMC_SOURCE_DIR) / "configs").string());
+    const std::size_t nc = c.cases.size(), items = 8 * nc;
+    std::vector<std::string> serial(items), parallel(items);
+    for (std::size_t k = 0; k < items; ++k) serial[k] = pfmc::simulate_record(c, k / nc, k % nc).dump();
+    std::vector<std::thread> threads;
+    for (std::size_t t = 0; t < 4; ++t)
+      threads.emplace_back([&, t] {
+        for (std::size_t k = t; k < items; k += 4) parallel[k] = pfmc::simulate_record(c, k / nc, k % nc).dump();
+      });
+    for (std::thread& th : threads) th.join();
+    for (std::size_t k = 0; k < items; ++k) EXPECT_EQ(parallel[k], serial[k]) << c.name << " record " << k;
+  }
 }
