@@ -357,21 +357,27 @@ std::string markdown(const json& rep, const fs::path& dir) {
   // What was run, for a reader without pfmc.
   const fs::path cj = dir / "campaign.json";
   if (fs::exists(cj)) {
-    std::ifstream f(cj);
-    const json c = json::parse(f);
-    md << "## What was run\n\n- campaign `" << c.value("name", "") << "`: " << c.value("runs", 0) << " configured runs, seed "
-       << c.value("seed", 0) << ", max failure rate " << c.value("max_failure_rate", 0.0) << "\n";
-    if (c.contains("scenario")) {
-      const json& s = c["scenario"];
-      md << "- scenario `" << s.value("name", "") << "`: " << s.value("parafoils", json::array()).size() << " parafoils, "
-         << (s.contains("terrain") ? s["terrain"].value("peaks", json::array()).size() : 0) << " peaks, Δt "
-         << s.value("dt_s", 0.1) << " s\n";
+    // Written by the runner, but a file a user may have edited: what cannot be read is said, not trusted.
+    std::ostringstream run;
+    try {
+      const json c = read_json_file(cj.string());
+      run << "## What was run\n\n- campaign `" << c.value("name", "") << "`: " << c.value("runs", 0) << " configured runs, seed "
+          << c.value("seed", 0) << ", max failure rate " << c.value("max_failure_rate", 0.0) << "\n";
+      if (c.contains("scenario") && c["scenario"].is_object()) {
+        const json& sc = c["scenario"];
+        const json peaks = sc.contains("terrain") && sc["terrain"].is_object() ? sc["terrain"].value("peaks", json::array()) : json::array();
+        run << "- scenario `" << sc.value("name", "") << "`: " << sc.value("parafoils", json::array()).size() << " parafoils, "
+            << peaks.size() << " peaks, Δt " << sc.value("dt_s", 0.1) << " s\n";
+      }
+      for (const auto& k : c.value("cases", json::array()))
+        if (k.is_object()) run << "- case `" << k.value("name", "") << "`: patch `" << k.value("patch", json::object()).dump() << "`\n";
+      if (c.contains("dispersions") && c["dispersions"].is_object())
+        for (auto it = c["dispersions"].begin(); it != c["dispersions"].end(); ++it)
+          run << "- dispersion " << it.key() << ": `" << it.value().dump() << "`\n";
+      md << run.str() << "\n";
+    } catch (const std::exception& e) {
+      md << "## What was run\n\n" << cj.string() << " could not be read: " << e.what() << "\n\n";
     }
-    for (const auto& k : c.value("cases", json::array()))
-      md << "- case `" << k.value("name", "") << "`: patch `" << k.value("patch", json::object()).dump() << "`\n";
-    if (c.contains("dispersions"))
-      for (auto it = c["dispersions"].begin(); it != c["dispersions"].end(); ++it) md << "- dispersion " << it.key() << ": `" << it.value().dump() << "`\n";
-    md << "\n";
   }
   const json& p = rep["provenance"];
   md << "Provenance: pfmc " << p.value("pfmc_version", "") << " (" << p.value("git_commit", "") << "), " << p.value("compiler", "")
@@ -379,7 +385,7 @@ std::string markdown(const json& rep, const fs::path& dir) {
      << p.value("eigen_version", "");
   if (p.contains("execution") && p["execution"].value("threads", 0) > 0)
     md << "; " << p["execution"]["threads"] << " threads, started " << p["execution"].value("start_time_utc", "") << ", "
-       << fmt(p["execution"]["wall_time_s"], "%.1f") << " s";
+       << fmt(p["execution"].value("wall_time_s", json(nullptr)), "%.1f") << " s";
   md << ".\n\n";
 
   static const char* const kFigures[][2] = {{"fig_landing_points.png", "Landing points about each aim point, CEP50/CEP90"},
@@ -428,12 +434,37 @@ std::string markdown(const json& rep, const fs::path& dir) {
 
 }  // namespace
 
-json build_report(const std::string& dir, const ExecutionInfo& exec) {
+namespace {
+
+/// stopping.json, checked: the runner writes it, report.md reads every key below.
+json read_stopping_file(const std::string& file) {
+  const json st = read_json_file(file);
+  const auto bad = [&](const std::string& ptr, const std::string& want) {
+    throw Error(ErrorKind::bad_input, file + ": " + ptr + ": expected " + want + " (a file pfmc writes; remove it to rebuild the report without it)");
+  };
+  if (!st.is_object()) bad("/", "an object");
+  if (!st.contains("rule") || !st["rule"].is_object() || !st["rule"].contains("statistic") || !st["rule"]["statistic"].is_string() ||
+      !st["rule"].contains("half_width") || !st["rule"]["half_width"].is_number())
+    bad("/rule", "the stop_when rule with its statistic and half_width");
+  for (const char* k : {"stopped_early", "target_met"})
+    if (!st.contains(k) || !st[k].is_boolean()) bad(std::string("/") + k, "true or false");
+  for (const char* k : {"runs", "configured_runs"})
+    if (!st.contains(k) || !st[k].is_number_unsigned()) bad(std::string("/") + k, "a run count");
+  if (!st.contains("looks") || !st["looks"].is_array() || st["looks"].empty() || !st["looks"].back().is_object() ||
+      !st["looks"].back().contains("half_width") || !st["looks"].back()["half_width"].is_object())
+    bad("/looks", "a non-empty array of looks with their half_width");
+  return st;
+}
+
+}  // namespace
+
+json build_report(const std::string& dir, const ExecutionInfo& exec, std::uint64_t max_runs) {
   std::vector<std::string> order;
   std::map<std::string, CaseAcc> acc;
   PooledCounts overall;
   std::uint64_t max_run = 0;
   const RunsFileSummary file = read_runs_file(dir, [](const json&) {}, [&](const json& r) {
+    if (r["run"].get<std::uint64_t>() >= max_runs) return;  // a look of stop_when judges only its runs
     acc[r["case"].get<std::string>()].add(r);
     overall.add(r);
     max_run = std::max(max_run, r["run"].get<std::uint64_t>() + 1);
@@ -452,7 +483,7 @@ json build_report(const std::string& dir, const ExecutionInfo& exec) {
   rep["cases"] = cases;
   rep["overall"] = overall_json(overall);
   const fs::path stop_file = fs::path(dir) / "stopping.json";
-  if (fs::exists(stop_file)) rep["stopping"] = read_json_file(stop_file.string());
+  if (fs::exists(stop_file)) rep["stopping"] = read_stopping_file(stop_file.string());
   json prov = header["provenance"];
   prov["dispersion_hash"] = header["dispersion_hash"];
   prov["execution"] = {{"threads", exec.threads},
@@ -466,8 +497,9 @@ json build_report(const std::string& dir, const ExecutionInfo& exec) {
 }
 
 void write_report(const std::string& dir, const json& report) {
+  const std::string md = markdown(report, fs::path(dir));  // first: a report that fails to build replaces neither file
   write_file_atomic((fs::path(dir) / "report.json").string(), report.dump(2) + "\n");
-  write_file_atomic((fs::path(dir) / "report.md").string(), markdown(report, fs::path(dir)));
+  write_file_atomic((fs::path(dir) / "report.md").string(), md);
 }
 
 json stop_half_widths(const json& report, const StopRule& rule) {

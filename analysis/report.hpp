@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -21,9 +22,13 @@ struct ExecutionInfo {
   std::string step_loop_isa;         ///< instruction set of the step loop's lanes (core/lanes.hpp)
 };
 
-/// Reads dir/runs.jsonl and returns the report. Throws Error (kind runtime) if
-/// the file cannot be read.
-nlohmann::json build_report(const std::string& dir, const ExecutionInfo& exec);
+/// Reads dir/runs.jsonl (read_runs_file) and returns the report over its
+/// first `max_runs` runs (all by default; a look of stop_when passes its run
+/// count, so that a resumed file holding more runs is judged as the
+/// uninterrupted campaign was at that look). Throws Error (bad_input) for a
+/// runs file or stopping.json the reader refuses.
+nlohmann::json build_report(const std::string& dir, const ExecutionInfo& exec,
+                            std::uint64_t max_runs = std::numeric_limits<std::uint64_t>::max());
 
 /// Writes dir/report.json and dir/report.md (temporary name, then rename).
 void write_report(const std::string& dir, const nlohmann::json& report);

@@ -2,6 +2,7 @@
 // failure at run time (figures that fail to draw included), 2 bad input or
 // usage, 3 a campaign over its failure budget. The verbs throw pfmc::Error;
 // main maps its kind to the code in one place.
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -21,6 +22,7 @@
 #include <algorithm>
 #include <charconv>
 #include <limits>
+#include <optional>
 #include <chrono>
 #include <cmath>
 #include <ctime>
@@ -50,8 +52,9 @@ constexpr int kExitOk = 0;
 constexpr int kExitRuntime = 1;
 constexpr int kExitBadInput = 2;
 constexpr int kExitFailureBudget = 3;
-// An interrupted campaign or sweep exits as a shell reports a process ended by
-// the signal, 128 + its number: 130 for SIGINT, 143 for SIGTERM.
+// An interrupted campaign or sweep ends by the signal that stopped it, once the
+// runs in flight are written: a shell reports 128 + its number, 130 for
+// SIGINT and 143 for SIGTERM (the fallback exit code if the signal returns).
 constexpr int kExitSignalBase = 128;
 
 /// The signal that asked the runner to stop (0: none). Set by the handler,
@@ -123,7 +126,7 @@ class CsvTrajectory final : public pfmc::StepObserver {
   void on_step(const pfmc::StepSample& s) override {
     constexpr double deg = 180.0 / pfmc::kPi;
     const pfmc::VehicleState& v = *s.state;
-    char buf[512];
+    char buf[1024];  // a row is about 200 characters; 21 numbers of at most 40 fit
     const int len = std::snprintf(buf, sizeof buf,
                   "%.2f,%d,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%s\n",
                   s.t_s, s.parafoil, v.p_m.x(), v.p_m.y(), v.p_m.z(), s.terrain_m, v.heading_rad * deg,
@@ -328,7 +331,7 @@ int cmd_campaign(const CampaignArgs& a) {
       wall += r.wall_time_s;
       simulated += ex.runs_simulated;
       res = r;
-      rep = pfmc::build_report(out, ex);
+      rep = pfmc::build_report(out, ex, look);  // this look's runs only, however many a resumed file holds
       const json half = pfmc::stop_half_widths(rep, c.stop);
       met = pfmc::stop_met(half, c.stop);
       looks.push_back({{"runs", look}, {"half_width", half}, {"met", met}});
@@ -347,7 +350,7 @@ int cmd_campaign(const CampaignArgs& a) {
                            {"stopped_early", met && look < runs},
                            {"target_met", met}};
     write_atomic(fs::path(out) / "stopping.json", stopping.dump(2) + "\n");
-    rep = pfmc::build_report(out, ex);
+    rep = pfmc::build_report(out, ex, look);
   }
   // A resume that found nothing to do: the last execution that ran still describes the runs.
   if (ex.runs_simulated == 0) keep_old_execution(out, rep);
@@ -474,7 +477,7 @@ int cmd_report(const std::string& dir, bool figures) {
     pfmc::ExecutionInfo ex;  // a report rebuilt later has no execution of its own
     json rep = pfmc::build_report(dir, ex);
     if (rep.contains("torn_last_line"))
-      std::fprintf(stderr, "note: %s/runs.jsonl ends in an incomplete line (a running or killed campaign); the report leaves it out\n",
+      std::fprintf(stderr, "note: %s/runs.jsonl ends in an incomplete line (a killed campaign); the report leaves it out\n",
                    dir.c_str());
     keep_old_execution(dir, rep);
     pfmc::write_report(dir, rep);
@@ -570,6 +573,8 @@ int cmd_sweep(const std::string& file, int threads, const std::string& out_arg, 
   const pfmc::FolderLock lock(out, g_command_line);
   refuse_existing_runs(out, resume);
   const fs::path confirm_dir = fs::path(out) / "confirm";
+  std::optional<pfmc::FolderLock> confirm_lock;  // a folder of its own, which `pfmc report` may be pointed at
+  if (confirm_runs > 0) confirm_lock.emplace(confirm_dir.string(), g_command_line);
   if (confirm_runs > 0) refuse_existing_runs(confirm_dir.string(), resume);
   pfmc::RunnerOptions opt;
   opt.threads = threads;
@@ -755,7 +760,7 @@ int main(int argc, char** argv) {
   auto* schema = app.add_subcommand("schema", "print the record schema (schema.json: fields, units, summaries, events)");
   schema->add_option("--out", schema_out, "write it to this file instead of stdout");
 
-  for (int i = 0; i < argc; ++i) g_command_line += (i ? " " : "") + std::string(argv[i]);
+  g_command_line = pfmc::app::command_line(std::vector<std::string>(argv, argv + argc));
   if (argc >= 2 && argv[1][0] != '-') {
     const std::string verb = argv[1];
     if (verb == "help") {
@@ -774,7 +779,6 @@ int main(int argc, char** argv) {
       return kExitBadInput;
     }
   }
-  install_stop_handlers();
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -787,6 +791,8 @@ int main(int argc, char** argv) {
     app.exit(e);
     return kExitBadInput;
   }
+  // Only the verbs that run campaigns stop on a signal between blocks; the others end at once, as by default.
+  if (*campaign || *sweep) install_stop_handlers();
   try {
     if (*schema) return cmd_schema(schema_out);
     if (*validate) return cmd_validate(validate_file);
@@ -805,6 +811,9 @@ int main(int argc, char** argv) {
   } catch (const Interrupted& i) {
     std::cerr << "\n" << (i.signal == SIGTERM ? "SIGTERM" : i.signal == SIGINT ? "SIGINT" : "signal " + std::to_string(i.signal))
               << ": stopped; every finished run is in " << i.out << "/runs.jsonl. To finish it:\n  " << resume_command() << "\n";
+    // End by the signal itself, so that the shell or script that started pfmc sees it was interrupted.
+    std::signal(i.signal, SIG_DFL);
+    std::raise(i.signal);
     return kExitSignalBase + i.signal;
   } catch (const std::exception& e) {
     return report_error(e);

@@ -428,12 +428,14 @@ void write_header_file(const fs::path& file, const std::string& header_line) {
   if (fd < 0) throw Error(ErrorKind::runtime, "cannot write " + tmp.string() + ": " + std::strerror(errno));
   const bool ok = ::write(fd, header_line.data(), header_line.size()) == static_cast<ssize_t>(header_line.size()) &&
                   ::fsync(fd) == 0;
+  const int err = errno;
   ::close(fd);
-  if (!ok) {
-    fs::remove(tmp);
-    throw Error(ErrorKind::runtime, "cannot write " + tmp.string() + ": " + std::strerror(errno));
+  std::error_code ec;
+  if (ok) fs::rename(tmp, file, ec);
+  if (!ok || ec) {
+    fs::remove(tmp, ec);
+    throw Error(ErrorKind::runtime, "cannot write " + file.string() + ": " + (ok ? ec.message() : std::strerror(err)));
   }
-  fs::rename(tmp, file);
   const int dfd = ::open(file.parent_path().c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (dfd >= 0) {
     ::fsync(dfd);

@@ -1,5 +1,7 @@
 #include "montecarlo/record.hpp"
 
+#include <unistd.h>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -40,7 +42,9 @@ json run_summary(const json& record, const SummarySource& src) {
 
 void write_file_atomic(const std::string& path, const std::string& text) {
   const std::filesystem::path target(path);
-  const std::string tmp = (target.parent_path() / ("." + target.filename().string() + ".tmp")).string();
+  // The process in the name: two writers of one file never rename each other's half-written copy.
+  const std::string tmp =
+      (target.parent_path() / ("." + target.filename().string() + "." + std::to_string(::getpid()) + ".tmp")).string();
   bool ok = false;
   {
     std::ofstream f(tmp, std::ios::binary | std::ios::trunc);

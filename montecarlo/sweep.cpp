@@ -24,6 +24,34 @@ bool valid_pointer(const std::string& p) {
   }
 }
 
+/// Why a grid pointer cannot be a key of a merge patch over the campaign's
+/// scenario (or, under /dispersions/, its dispersions), or "" if it can: a
+/// merge patch replaces an array whole, so a pointer may not pass through one
+/// (an index of 4000000000 would otherwise build an array of that length),
+/// nor below a number or a string.
+std::string reach_problem(const std::string& pointer, const json& campaign) {
+  static const std::string kDisp = "/dispersions/";
+  const bool disp = pointer.rfind(kDisp, 0) == 0;
+  const json* cur = disp ? (campaign.contains("dispersions") ? &campaign["dispersions"] : nullptr)
+                         : (campaign.contains("scenario") ? &campaign["scenario"] : nullptr);
+  std::string rest = disp ? pointer.substr(kDisp.size() - 1) : pointer;
+  std::string walked = disp ? "/dispersions" : "";
+  while (cur && !rest.empty()) {
+    const std::size_t next = rest.find('/', 1);
+    std::string token = rest.substr(1, next == std::string::npos ? std::string::npos : next - 1);
+    rest = next == std::string::npos ? "" : rest.substr(next);
+    walked += "/" + token;
+    for (std::size_t at; (at = token.find("~1")) != std::string::npos;) token.replace(at, 2, "/");
+    for (std::size_t at; (at = token.find("~0")) != std::string::npos;) token.replace(at, 2, "~");
+    if (cur->is_array())
+      return "a pointer that stays in objects (" + walked.substr(0, walked.rfind('/')) +
+             " is an array, which a setting's merge patch replaces whole: give the whole array as the value)";
+    if (!cur->is_object()) return "a pointer to a key of an object (" + walked.substr(0, walked.rfind('/')) + " is a " + cur->type_name() + ")";
+    cur = cur->contains(token) ? &(*cur)[token] : nullptr;  // a key not there yet: the scenario's check says if it may be
+  }
+  return "";
+}
+
 /// "formation/rho0" of "/formation/rho0": the name a grid point shows.
 std::string leaf(const std::string& pointer) { return pointer.substr(pointer.find_last_of('/') + 1); }
 
@@ -72,6 +100,10 @@ Sweep load_sweep(const std::string& path) {
     rd.fail("/campaign", "a campaign file path or an inline campaign", j.contains("campaign") ? show(j["campaign"]) : "nothing");
     throw ConfigError(problems);
   }
+  if (!campaign.is_object()) {
+    rd.fail("/campaign", "a campaign: a JSON object", show(campaign));
+    throw ConfigError(problems);
+  }
   // Inline the scenario so the resolved sweep stands alone.
   if (campaign.contains("scenario") && campaign["scenario"].is_string())
     campaign["scenario"] = read_json_file((fs::path(campaign_dir) / campaign["scenario"].get<std::string>()).string());
@@ -81,8 +113,9 @@ Sweep load_sweep(const std::string& path) {
   const std::string start = rd.string(j, "case", "", "");
   if (!start.empty()) {
     bool found = false;
-    for (const auto& c : campaign.value("cases", json::array()))
-      if (c.value("name", "") == start) {
+    const json cases_in = campaign.contains("cases") && campaign["cases"].is_array() ? campaign["cases"] : json::array();
+    for (const auto& c : cases_in)
+      if (c.is_object() && c.contains("name") && c["name"] == start) {
         base_patch = c.value("patch", json::object());
         base_disp = c.value("dispersions", json::object());
         found = true;
@@ -114,6 +147,8 @@ Sweep load_sweep(const std::string& path) {
         else if (!it.value().is_array() || it.value().empty()) rd.fail(ptr, "a non-empty array of values", show(it.value()));
         else if (!valid_pointer(it.key()))
           rd.fail(ptr, "a JSON pointer (RFC 6901: \"~\" only as ~0 or ~1)", "\"" + it.key() + "\"");
+        else if (const std::string why = reach_problem(it.key(), campaign); !why.empty())
+          rd.fail(ptr, why, "\"" + it.key() + "\"");
         else axes.push_back({it.key(), it.value().get<std::vector<json>>()});
       }
     double settings = 1.0;

@@ -31,8 +31,9 @@ struct Sweep {
 /// (a value list pasted twice, an extra axis) is more likely than a study of
 /// that size.
 inline constexpr std::size_t kMaxSweepSettings = 256;
-/// No sweep expands beyond this many settings, --force or not.
-inline constexpr std::size_t kHardMaxSweepSettings = 100000;
+/// No sweep expands beyond this many settings, --force or not (each is a
+/// validated scenario in memory, and every one flies every run).
+inline constexpr std::size_t kHardMaxSweepSettings = 10000;
 
 /// Reads a sweep file: {"kind": "sweep", "name", "campaign": path or inline,
 /// "case": the campaign case to start from, "runs" (optional), "grid":

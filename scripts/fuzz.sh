@@ -12,6 +12,7 @@ bash scripts/setup.sh
 cmake --preset fuzz >/dev/null
 cmake --build build-fuzz -j2 --target fuzz_config
 corpus=build-fuzz/corpus
+rm -rf build-fuzz/findings  # findings of an earlier run are not this one's
 mkdir -p "$corpus" build-fuzz/findings
 cp configs/*.json tests/data/*.json "$corpus"/
 if [ -x build/tests/test_bad_input ]; then

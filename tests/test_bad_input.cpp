@@ -454,7 +454,12 @@ void run_all(const std::vector<Maker>& makers, const std::string& tag, std::size
   for (std::size_t k = 0; k < makers.size(); ++k) {
     const fs::path d = root / (tag + std::to_string(k));
     fs::create_directories(d);
-    expect_bad(makers[k](d), d);
+    // What was there before (an output folder with a file in it) is there after, and no temporary is left.
+    write(d / "out" / "keep.txt", "written before\n");
+    const Bad b = makers[k](d);
+    expect_bad(b, d);
+    EXPECT_EQ(slurp(d / "out" / "keep.txt"), "written before\n") << b.what;
+    for (const auto& e : fs::recursive_directory_iterator(d)) EXPECT_NE(e.path().extension(), ".tmp") << b.what << ": " << e.path();
     add_to_corpus(d, tag + std::to_string(k));
     ++count;
   }

@@ -63,15 +63,7 @@ fs::path write_campaign(const fs::path& dir, const json& c, const std::string& n
   return p;
 }
 
-/// report.json without provenance.execution, with the output folder (part of
-/// the replay commands) written as DIR.
-std::string report_without_execution(const fs::path& dir) {
-  json r = json::parse(slurp(dir / "report.json"));
-  r["provenance"].erase("execution");
-  std::string s = r.dump();
-  for (std::size_t p; (p = s.find(dir.string())) != std::string::npos;) s.replace(p, dir.string().size(), "DIR");
-  return s;
-}
+using pfmc_test::report_without_execution;
 
 std::vector<json> records(const fs::path& dir) {
   std::vector<json> out;
@@ -529,4 +521,33 @@ TEST(ThreadSafety, ConcurrentRunsOfOneCampaignGiveTheSerialRecords) {
     for (std::thread& th : threads) th.join();
     for (std::size_t k = 0; k < items; ++k) EXPECT_EQ(parallel[k], serial[k]) << c.name << " record " << k;
   }
+}
+
+TEST(EarlyStopping, AResumeJudgesEachLookOnItsOwnRunsAndEndsAsTheUninterruptedCampaign) {
+  // A rule met at the second look: P(collision) is 0 here, its Wilson half-width
+  // 0.0185 at 100 runs and 0.0094 at 200, against a target of 0.012.
+  const fs::path d = scratch();
+  json c = small_campaign(16, 300);
+  c["stop_when"] = {{"statistic", "collision"}, {"half_width", 0.012}, {"min_runs", 100}, {"look_every", 100}};
+  const fs::path cfg = write_campaign(d, c);
+  std::string err;
+  ASSERT_EQ(run("campaign " + cfg.string() + " --no-figures --out " + (d / "a").string(), d, &err), 0) << err;
+  const std::string runs = slurp(d / "a/runs.jsonl"), stopping = slurp(d / "a/stopping.json");
+  const json st = json::parse(stopping);
+  ASSERT_EQ(st["runs"], 200);
+  ASSERT_EQ(st["looks"].size(), 2u);
+  // Resuming the finished folder: the first look is judged on its 100 runs, not on the 200 in the file.
+  ASSERT_EQ(run("campaign " + cfg.string() + " --no-figures --resume --out " + (d / "a").string(), d, &err), 0) << err;
+  EXPECT_EQ(slurp(d / "a/stopping.json"), stopping);
+  EXPECT_EQ(slurp(d / "a/runs.jsonl"), runs);
+  // A campaign stopped between the looks (164 runs on disk) resumes to the same bytes.
+  fs::create_directories(d / "cut");
+  std::size_t at = 0;
+  for (int line = 0; line < 1 + 164 * 2; ++line) at = runs.find('\n', at) + 1;
+  std::ofstream(d / "cut/runs.jsonl", std::ios::binary) << runs.substr(0, at);
+  fs::copy_file(d / "a/campaign.json", d / "cut/campaign.json");
+  ASSERT_EQ(run("campaign " + cfg.string() + " --no-figures --resume --out " + (d / "cut").string(), d, &err), 0) << err;
+  EXPECT_EQ(slurp(d / "cut/runs.jsonl"), runs);
+  EXPECT_EQ(slurp(d / "cut/stopping.json"), stopping);
+  EXPECT_TRUE(report_without_execution(d / "cut") == report_without_execution(d / "a"));
 }

@@ -32,8 +32,10 @@ namespace {
 const std::string kCampaign = std::string(PFMC_SOURCE_DIR) + "/configs/campaign_paper.json";
 constexpr int kRuns = 200;
 
-std::vector<std::string> campaign_args(const fs::path& out, bool resume) {
-  std::vector<std::string> a = {PFMC_BINARY, "campaign", kCampaign, "--runs", std::to_string(kRuns), "--threads", "2",
+/// The campaign command; `threads` 1 (the serial path, twice as slow) where a
+/// test needs time to act while the campaign runs. The bytes are the same.
+std::vector<std::string> campaign_args(const fs::path& out, bool resume, const char* threads = "2") {
+  std::vector<std::string> a = {PFMC_BINARY, "campaign", kCampaign, "--runs", std::to_string(kRuns), "--threads", threads,
                                 "--no-figures", "--out", out.string()};
   if (resume) a.push_back("--resume");
   return a;
@@ -78,16 +80,7 @@ bool wait_until(F ready) {
   return false;
 }
 
-/// report.json without what describes the execution (threads, clock, wall
-/// time), with the folder's own path (in the replay commands) written OUT.
-std::string report_without_execution(const fs::path& dir) {
-  json r = json::parse(slurp(dir / "report.json"));
-  r["provenance"].erase("execution");
-  std::string s = r.dump(1);
-  const std::string path = dir.string();
-  for (std::size_t at = s.find(path); at != std::string::npos; at = s.find(path, at + 3)) s.replace(at, path.size(), "OUT");
-  return s;
-}
+using pfmc_test::report_without_execution;
 
 struct Reference {
   std::string runs;
@@ -169,7 +162,7 @@ TEST(Interrupt, SigintAndSigtermStopCleanlyAndResume) {
   for (const int sig : {SIGINT, SIGTERM}) {
     const fs::path dir = root / std::to_string(sig), out = dir / "out";
     fs::create_directories(dir);
-    const pid_t pid = spawn(campaign_args(out, false), dir);
+    const pid_t pid = spawn(campaign_args(out, false, "1"), dir);
     ASSERT_TRUE(wait_until([&] { return line_count(out / "runs.jsonl") >= 2; }));
     ::kill(pid, sig);
     const int code = wait_for(pid);
@@ -190,7 +183,7 @@ TEST(Interrupt, ASecondProcessOnAFolderInUseIsRefusedAndTheFirstFinishesIntact) 
   const fs::path dir = scratch(), out = dir / "out";
   const fs::path second = dir / "second";
   fs::create_directories(second);
-  const pid_t first = spawn(campaign_args(out, false), dir);
+  const pid_t first = spawn(campaign_args(out, false, "1"), dir);
   ASSERT_TRUE(wait_until([&] { return line_count(out / ".pfmc.lock") >= 1; }));
   // The same command with --resume, as re-running a job script would.
   const int code = wait_for(spawn(campaign_args(out, true), second));

@@ -11,6 +11,7 @@
 #include <string>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 namespace pfmc_test {
 
@@ -41,6 +42,17 @@ inline Result run_pfmc(const std::string& args, const std::filesystem::path& dir
   const std::filesystem::path o = dir / "stdout.txt", e = dir / "stderr.txt";
   const int status = std::system((std::string(PFMC_BINARY) + " " + args + " >" + o.string() + " 2>" + e.string()).c_str());
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(o), slurp(e)};
+}
+
+/// report.json without provenance.execution (threads, clock, wall time), with
+/// the output folder's own path (part of the replay commands) written DIR: what
+/// must be the same bytes for two executions of one campaign.
+inline std::string report_without_execution(const std::filesystem::path& dir) {
+  nlohmann::json r = nlohmann::json::parse(slurp(dir / "report.json"));
+  r["provenance"].erase("execution");
+  std::string s = r.dump();
+  for (std::size_t p; (p = s.find(dir.string())) != std::string::npos;) s.replace(p, dir.string().size(), "DIR");
+  return s;
 }
 
 }  // namespace pfmc_test

@@ -1,6 +1,7 @@
 // libFuzzer target: configuration loading and validation. Any text is parsed
-// as JSON with the program's own limits and then validated as a scenario and
-// as a campaign (the scenario inlined when it is one), and as a runs file. The
+// as JSON with the program's own limits and then validated as a scenario, as
+// a campaign (the scenario inlined when it is one), as a sweep and as a runs
+// file. The
 // only acceptable outcomes are a value or pfmc::Error (a ConfigError is one);
 // anything else (another exception, a crash, a sanitizer report, a hang) is a
 // finding.
@@ -18,13 +19,22 @@
 #include "montecarlo/config.hpp"
 #include "montecarlo/error.hpp"
 #include "montecarlo/record.hpp"
+#include "montecarlo/sweep.hpp"
 
 namespace {
 
-const std::string& runs_dir() {
+/// A scratch folder holding the input as runs.jsonl and as a sweep file, with
+/// links to configs/ beside them, so a sweep that names a shipped campaign
+/// (as the seeds do) reaches it.
+const std::string& scratch_dir() {
   static const std::string dir = [] {
-    const auto d = std::filesystem::temp_directory_path() / ("pfmc_fuzz_" + std::to_string(::getpid()));
-    std::filesystem::create_directories(d);
+    namespace fs = std::filesystem;
+    const auto d = fs::temp_directory_path() / ("pfmc_fuzz_" + std::to_string(::getpid()));
+    fs::create_directories(d);
+    for (const auto& e : fs::directory_iterator(PFMC_SOURCE_DIR "/configs")) {
+      std::error_code ec;
+      fs::create_symlink(e.path(), d / e.path().filename(), ec);
+    }
     return d.string();
   }();
   return dir;
@@ -46,13 +56,20 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
   } catch (const pfmc::Error&) {
   }
-  // The same bytes as a runs file: the reader behind report, compare and resume.
+  // The same bytes as a sweep file (read from disk: a sweep names its campaign
+  // by a path relative to itself, here configs/) and as a runs file, the
+  // reader behind report, compare and resume.
   {
-    std::ofstream(runs_dir() + "/runs.jsonl", std::ios::binary | std::ios::trunc) << text;
+    std::ofstream(scratch_dir() + "/fuzz_sweep.json", std::ios::binary | std::ios::trunc) << text;
+    std::ofstream(scratch_dir() + "/runs.jsonl", std::ios::binary | std::ios::trunc) << text;
+  }
+  try {
+    (void)pfmc::load_sweep(scratch_dir() + "/fuzz_sweep.json");
+  } catch (const pfmc::Error&) {
   }
   try {
     std::size_t n = 0;
-    (void)pfmc::read_runs_file(runs_dir(), [](const nlohmann::json&) {}, [&n](const nlohmann::json&) { ++n; });
+    (void)pfmc::read_runs_file(scratch_dir(), [](const nlohmann::json&) {}, [&n](const nlohmann::json&) { ++n; });
   } catch (const pfmc::Error&) {
   }
   return 0;
