@@ -11,7 +11,8 @@ cd "$(dirname "$0")/.."
 bash scripts/build.sh
 # Records made by another version of the simulation code are not resumed but
 # set aside (renamed, nothing deleted) and the campaign runs afresh.
-model=$(./build/pfmc --version | sed -n 's/.*model \([0-9a-f]*\)).*/\1/p')
+model=$(./build/pfmc --version | sed -n 's/.*model \([0-9a-f]*\)[,)].*/\1/p')
+[ -n "$model" ] || { echo "main-job: no model hash in the output of pfmc --version" >&2; exit 1; }
 run_campaign() {  # CONFIG DIR [campaign options]
   local config=$1 dir=$2 header=""
   shift 2
