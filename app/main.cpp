@@ -534,6 +534,7 @@ int cmd_compare(const std::vector<std::string>& dirs, const std::string& out_arg
 
 int cmd_export(const std::string& dir, const std::string& out_arg) {
   const std::string out = out_arg.empty() ? (fs::path(dir) / "tables").string() : out_arg;
+  const pfmc::FolderLock lock(out, g_command_line);
   const pfmc::ExportResult r = pfmc::export_tables(dir, out);
   std::printf("%s: %zu rows x %zu columns\n%s: %zu rows x %zu columns\n", r.runs_csv.c_str(), r.runs_rows, r.runs_columns,
               r.parafoils_csv.c_str(), r.parafoil_rows, r.parafoil_columns);

@@ -420,29 +420,6 @@ class AppendFile {
   int fd_ = -1;
 };
 
-/// Writes the header as the whole file through a temporary name, synced
-/// before and after the rename: the file is then either absent or a complete header.
-void write_header_file(const fs::path& file, const std::string& header_line) {
-  const fs::path tmp = file.parent_path() / ".runs.jsonl.tmp";
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw Error(ErrorKind::runtime, "cannot write " + tmp.string() + ": " + std::strerror(errno));
-  const bool ok = ::write(fd, header_line.data(), header_line.size()) == static_cast<ssize_t>(header_line.size()) &&
-                  ::fsync(fd) == 0;
-  const int err = errno;
-  ::close(fd);
-  std::error_code ec;
-  if (ok) fs::rename(tmp, file, ec);
-  if (!ok || ec) {
-    fs::remove(tmp, ec);
-    throw Error(ErrorKind::runtime, "cannot write " + file.string() + ": " + (ok ? ec.message() : std::strerror(err)));
-  }
-  const int dfd = ::open(file.parent_path().c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (dfd >= 0) {
-    ::fsync(dfd);
-    ::close(dfd);
-  }
-}
-
 }  // namespace
 
 RunnerResult run_campaign(const Campaign& c, const std::string& out_dir, const RunnerOptions& opt) {
@@ -461,7 +438,7 @@ RunnerResult run_campaign(const Campaign& c, const std::string& out_dir, const R
   } else if (fs::exists(file) && !opt.resume) {
     throw Error(ErrorKind::bad_input, file.string() + " already exists: use --resume to continue it or another --out");
   } else {
-    write_header_file(file, runs_header(c).dump() + "\n");  // absent, or empty from a kill before any header
+    write_file_atomic(file.string(), runs_header(c).dump() + "\n");  // absent, or empty from a kill before any header
   }
   write_file_atomic((fs::path(out_dir) / "campaign.json").string(), c.resolved.dump(2) + "\n");  // for replay
   AppendFile out(file);

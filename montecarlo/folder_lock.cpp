@@ -43,6 +43,13 @@ FolderLock::FolderLock(const std::string& dir, const std::string& command) {
     const ssize_t w = ::pwrite(fd_, me.data(), me.size(), 0);
     (void)w;  // the PID is for the message only; the lock itself is held
   }
+  // Every pfmc writer of this folder holds this lock and names its
+  // temporaries .NAME.tmp, so any such file now is left from a killed writer.
+  for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.size() > 5 && name.front() == '.' && e.path().extension() == ".tmp" && e.is_regular_file(ec))
+      fs::remove(e.path(), ec);
+  }
 }
 
 FolderLock::~FolderLock() {

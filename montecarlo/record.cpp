@@ -1,6 +1,10 @@
 #include "montecarlo/record.hpp"
 
+#include <fcntl.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 
 #include <cmath>
 #include <filesystem>
@@ -41,23 +45,38 @@ json run_summary(const json& record, const SummarySource& src) {
 }
 
 void write_file_atomic(const std::string& path, const std::string& text) {
-  const std::filesystem::path target(path);
-  // The process in the name: two writers of one file never rename each other's half-written copy.
-  const std::string tmp =
-      (target.parent_path() / ("." + target.filename().string() + "." + std::to_string(::getpid()) + ".tmp")).string();
-  bool ok = false;
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (f) {
-      f.write(text.data(), static_cast<std::streamsize>(text.size()));
-      ok = static_cast<bool>(f.flush());
-    }
+  namespace fs = std::filesystem;
+  const fs::path target(path);
+  // One fixed temporary per file: every writer of a folder holds its
+  // FolderLock, which also clears temporaries a killed writer left behind.
+  const fs::path tmp = target.parent_path() / ("." + target.filename().string() + ".tmp");
+  const auto fail = [&](const std::string& why) {
+    std::error_code ec;
+    fs::remove(tmp, ec);  // a failed write leaves nothing behind
+    throw Error(ErrorKind::runtime, "cannot write " + path + ": " + why);
+  };
+  if (fs::is_directory(target)) fail("it is a directory");
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) fail(std::strerror(errno));
+  std::size_t written = 0;
+  while (written < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + written, text.size() - written);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    written += static_cast<std::size_t>(n);
   }
+  // Synced before the rename, so that after a crash the name holds either the old file or the whole new one.
+  const bool ok = written == text.size() && ::fsync(fd) == 0;
+  const int err = errno;
+  ::close(fd);
+  if (!ok) fail(std::strerror(err));
   std::error_code ec;
-  if (ok) std::filesystem::rename(tmp, path, ec);
-  if (!ok || ec) {
-    std::filesystem::remove(tmp, ec);  // a failed write leaves nothing behind
-    throw Error(ErrorKind::runtime, "cannot write " + path + (std::filesystem::is_directory(path) ? " (it is a directory)" : ""));
+  fs::rename(tmp, target, ec);
+  if (ec) fail(ec.message());
+  const int dfd = ::open(target.parent_path().empty() ? "." : target.parent_path().c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dfd >= 0) {
+    ::fsync(dfd);  // the rename itself
+    ::close(dfd);
   }
 }
 

@@ -32,8 +32,10 @@ struct SummarySource {
 /// static fields, config_hash, campaign_seed).
 nlohmann::json run_summary(const nlohmann::json& record, const SummarySource& source);
 
-/// Writes `text` to `path` through a temporary name in the same folder and a
-/// rename, so a reader never sees half a file. Throws Error (kind runtime).
+/// Writes `text` to `path` through DIR/.NAME.tmp, synced, renamed into place
+/// and the folder synced: a reader, or the folder after a crash, has either
+/// the old file or the whole new one. The caller holds the folder's
+/// FolderLock. Throws Error (kind runtime) naming the file and the cause.
 void write_file_atomic(const std::string& path, const std::string& text);
 
 /// What read_runs_file found besides the records themselves.

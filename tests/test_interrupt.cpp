@@ -10,6 +10,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <random>
 #include <string>
@@ -122,7 +123,10 @@ void expect_resumes_to_reference(const fs::path& dir, const fs::path& out, const
   ASSERT_EQ(code, 0) << what << ": resume failed\n" << slurp(dir / "stderr.txt");
   EXPECT_TRUE(slurp(out / "runs.jsonl") == reference().runs) << what << ": runs.jsonl differs from the uninterrupted campaign's";
   EXPECT_TRUE(report_without_execution(out) == reference().report) << what << ": report.json differs from the uninterrupted campaign's";
-  for (const auto& e : fs::directory_iterator(out)) EXPECT_NE(e.path().extension(), ".tmp") << what << ": " << e.path();
+  for (const auto& e : fs::directory_iterator(out)) {
+    const std::string name = e.path().filename().string();
+    EXPECT_FALSE(name.front() == '.' && e.path().extension() == ".tmp") << what << ": " << e.path();
+  }
 }
 
 }  // namespace
@@ -197,4 +201,20 @@ TEST(Interrupt, ASecondProcessOnAFolderInUseIsRefusedAndTheFirstFinishesIntact) 
   const fs::path third = dir / "third";
   fs::create_directories(third);
   EXPECT_EQ(wait_for(spawn(campaign_args(out, true), third)), 0) << slurp(third / "stderr.txt");
+}
+
+// A writer killed between creating its temporary and renaming it leaves
+// .NAME.tmp behind. The next pfmc process to lock the folder clears such
+// files, never renames one into place, and leaves the user's own files alone.
+TEST(Interrupt, TemporariesLeftByAKilledWriterAreClearedByTheNextLockHolder) {
+  const fs::path dir = scratch(), out = dir / "out";
+  fs::create_directories(out);
+  // The last two are names a campaign never writes itself (an older pfmc put the PID in the name).
+  for (const char* name : {".runs.jsonl.tmp", ".campaign.json.tmp", ".report.json.tmp", ".trajectory.csv.tmp", ".campaign.json.4242.tmp"})
+    std::ofstream(out / name) << "half a file from a killed writer";
+  std::ofstream(out / "notes.tmp") << "the user's";
+  std::ofstream(out / ".notes") << "the user's too";
+  expect_resumes_to_reference(dir, out, "folder with stale temporaries");
+  EXPECT_EQ(slurp(out / "notes.tmp"), "the user's");
+  EXPECT_EQ(slurp(out / ".notes"), "the user's too");
 }
