@@ -279,6 +279,15 @@ std::string markdown(const json& rep, const fs::path& dir) {
        << fmt(c["landing"]["cep90_m"]) << " [" << fmt(c["landing"]["cep50_ci_low_m"]) << "–" << fmt(c["landing"]["cep50_ci_high_m"])
        << " / " << fmt(c["landing"]["cep90_ci_low_m"]) << "–" << fmt(c["landing"]["cep90_ci_high_m"]) << "] |\n";
   }
+  // A watchdog stop is the one outcome that depends on the machine: say so before any figure is read.
+  std::int64_t stopped = 0;
+  for (const auto& name : rep["case_order"])
+    stopped += rep["cases"][name.get<std::string>()]["status_counts"].value("watchdog", std::int64_t{0});
+  if (stopped > 0)
+    md << "\n**" << stopped << " simulation" << (stopped == 1 ? " was" : "s were")
+       << " stopped by the wall-clock watchdog** (`--run-timeout-s`, status `watchdog`): "
+          "their outcome is unknown and depends on the speed of the machine, so these figures cannot be reproduced "
+          "bit for bit. They count as failures, not successes; `pfmc replay` runs one to its end.\n";
   if (rep.contains("stopping")) {
     const json& st = rep["stopping"];
     const json& rule = st["rule"];
@@ -491,7 +500,8 @@ json build_report(const std::string& dir, const ExecutionInfo& exec, std::uint64
                        {"wall_time_s", exec.wall_time_s},
                        {"runs_simulated", exec.runs_simulated},
                        {"simulations_per_s", exec.wall_time_s > 0 ? static_cast<double>(exec.runs_simulated) / exec.wall_time_s : 0.0},
-                       {"step_loop_isa", exec.step_loop_isa}};
+                       {"step_loop_isa", exec.step_loop_isa},
+                       {"run_timeout_s", exec.run_timeout_s}};
   rep["provenance"] = prov;
   return rep;
 }

@@ -20,6 +20,7 @@ struct ExecutionInfo {
   double wall_time_s = 0.0;
   std::uint64_t runs_simulated = 0;  ///< (run, case) simulations by this execution (not resumed)
   std::string step_loop_isa;         ///< instruction set of the step loop's lanes (core/lanes.hpp)
+  double run_timeout_s = 0.0;        ///< the wall-clock watchdog of this execution (0: none)
 };
 
 /// Reads dir/runs.jsonl (read_runs_file) and returns the report over its

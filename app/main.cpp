@@ -166,6 +166,18 @@ std::uint64_t parse_count(const std::string& option, const std::string& text, st
 
 constexpr std::uint64_t kMaxRuns = 10000000;  // the campaign file's own limit on /runs
 
+/// --run-timeout-s: empty is off (0); else seconds in (0, 10^6].
+double parse_run_timeout(const std::string& text) {
+  if (text.empty()) return 0.0;
+  double v = 0.0;
+  const char* end = text.data() + text.size();
+  const auto [ptr, ec] = std::from_chars(text.data(), end, v);
+  if (ec != std::errc() || ptr != end || !(v > 0.0 && v <= 1e6))
+    bad_input("--run-timeout-s: expected seconds of wall-clock time per simulation, above 0 and at most 1e6, got \"" + text +
+              "\"");
+  return v;
+}
+
 /// What a JSON file is, by the rule `validate` uses: its `kind`, else a
 /// campaign if it names a scenario, else a scenario.
 std::string file_kind(const json& j) {
@@ -262,6 +274,7 @@ pfmc::RunnerResult run_runner(const pfmc::Campaign& c, const std::string& out, c
   ex.wall_time_s = res.wall_time_s;
   ex.runs_simulated = (res.runs_done - res.runs_resumed) * c.cases.size();
   ex.step_loop_isa = pfmc::lanes::isa_name(pfmc::lanes::kernels(pfmc::step_isa()).isa);
+  ex.run_timeout_s = opt.run_timeout_s;
   return res;
 }
 
@@ -275,7 +288,7 @@ void refuse_existing_runs(const std::string& out, bool resume) {
 }
 
 struct CampaignArgs {
-  std::string file, out, runs_text;
+  std::string file, out, runs_text, run_timeout_text;
   int threads = 0;
   bool resume = false, dry_run = false, progress = false, figures = true;
 };
@@ -283,6 +296,7 @@ struct CampaignArgs {
 int cmd_campaign(const CampaignArgs& a) {
   check_threads(a.threads);
   const std::uint64_t runs_arg = a.runs_text.empty() ? 0 : parse_count("--runs", a.runs_text, 1, kMaxRuns);
+  const double run_timeout_s = parse_run_timeout(a.run_timeout_text);
   require_kind(a.file, "campaign", "campaign");
   const pfmc::Campaign c = pfmc::load_campaign(a.file);
   const std::string out = a.out.empty() ? "reports/" + c.name : a.out;
@@ -307,6 +321,7 @@ int cmd_campaign(const CampaignArgs& a) {
   opt.resume = a.resume;
   opt.runs = runs;
   opt.progress = a.progress || ::isatty(2);
+  opt.run_timeout_s = run_timeout_s;
   pfmc::ExecutionInfo ex;
   pfmc::RunnerResult res;
   json rep;
@@ -563,7 +578,7 @@ SweepOutcome rank_sweep(const std::string& out, const std::vector<pfmc::Objectiv
 }
 
 int cmd_sweep(const std::string& file, int threads, const std::string& out_arg, bool resume, bool figures,
-              std::uint64_t confirm_runs, bool force) {
+              std::uint64_t confirm_runs, bool force, double run_timeout_s) {
   check_threads(threads);
   require_kind(file, "sweep", "sweep");
   const pfmc::Sweep sw = pfmc::load_sweep(file);
@@ -581,6 +596,7 @@ int cmd_sweep(const std::string& file, int threads, const std::string& out_arg, 
   opt.threads = threads;
   opt.resume = resume;
   opt.progress = ::isatty(2);
+  opt.run_timeout_s = run_timeout_s;
   pfmc::ExecutionInfo ex;
   const pfmc::RunnerResult res = run_runner(sw.campaign, out, opt, ex);
   write_atomic(fs::path(out) / "sweep.json", sw.resolved.dump(2) + "\n");
@@ -707,6 +723,10 @@ int main(int argc, char** argv) {
   campaign->add_flag("--resume", camp.resume, "continue a killed campaign in --out");
   campaign->add_flag("--dry-run", camp.dry_run, "write the sampled inputs to inputs.jsonl, simulate nothing");
   campaign->add_flag("--progress", camp.progress, "progress on stderr even when it is not a terminal");
+  const char* watchdog_help =
+      "stop a simulation still flying after S seconds of wall-clock time, as status watchdog (off by default: "
+      "records then depend on the machine)";
+  campaign->add_option("--run-timeout-s", camp.run_timeout_text, watchdog_help);
   bool no_figures = false;
   campaign->add_flag("--no-figures", no_figures, "skip the matplotlib figures");
 
@@ -739,6 +759,8 @@ int main(int argc, char** argv) {
   sweep->add_option("--out", sw_out, "output directory (default: reports/<sweep name>)");
   sweep->add_flag("--resume", sw_resume, "continue a killed sweep in --out");
   sweep->add_flag("--force", sw_force, "run a grid of more settings than pfmc::kMaxSweepSettings");
+  std::string sw_run_timeout;
+  sweep->add_option("--run-timeout-s", sw_run_timeout, watchdog_help);
   sweep->add_option("--confirm", sw_confirm,
                     "re-run the leading settings (at most three) and the baseline on N fresh runs (campaign seed + 1) "
                     "into OUT/confirm and report whether the lead holds");
@@ -806,7 +828,8 @@ int main(int argc, char** argv) {
     if (*compare) return cmd_compare(cmp_dirs, cmp_out, cmp_alpha, cmp_case, cmp_primary, !no_figures);
     if (*sweep)
       return cmd_sweep(sw_file, sw_threads, sw_out, sw_resume, !no_figures,
-                       sw_confirm.empty() ? 0 : parse_count("--confirm", sw_confirm, 1, kMaxRuns), sw_force);
+                       sw_confirm.empty() ? 0 : parse_count("--confirm", sw_confirm, 1, kMaxRuns), sw_force,
+                       parse_run_timeout(sw_run_timeout));
     if (*replay) return cmd_replay(rp_dir, rp_run, rp_case, rp_out);
     if (*exporter) return cmd_export(ex_dir, ex_out);
   } catch (const Interrupted& i) {

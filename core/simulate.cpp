@@ -7,6 +7,8 @@
 
 #include "core/formation.hpp"
 #include "core/obstacle_field.hpp"
+#include <chrono>
+
 #include "core/step.hpp"
 
 namespace pfmc {
@@ -17,6 +19,7 @@ const char* status_name(RunStatus s) {
     case RunStatus::terrain_strike: return "terrain_strike";
     case RunStatus::timeout: return "timeout";
     case RunStatus::numerical_failure: return "numerical_failure";
+    case RunStatus::watchdog: return "watchdog";
   }
   return "unknown";
 }
@@ -138,10 +141,21 @@ void validate(const Scenario& sc, const RunInputs& in) {
   if (!p.text().empty()) throw std::invalid_argument("invalid run:" + p.text());
 }
 
-RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observer, lanes::Isa isa, PairSearch pairs) {
+RunResult simulate(const Scenario& sc, const RunInputs& in, StepObserver* observer, lanes::Isa isa, PairSearch pairs,
+                   double wall_clock_limit_s) {
+  using Clock = std::chrono::steady_clock;
   const Model m = compile_model(sc, in, isa, pairs);
   State s = initial_state(m);
+  const bool watched = wall_clock_limit_s > 0.0;
+  const Clock::time_point deadline =
+      watched ? Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(wall_clock_limit_s))
+              : Clock::time_point{};
   while (begin_step(m, s)) {
+    // The clock is read every 64 steps: a few nanoseconds a step, and a run stops within 64 steps of its limit.
+    if (watched && s.k % 64 == 0 && Clock::now() >= deadline) {
+      s.watchdog = true;
+      break;
+    }
     sense(m, s);
     guide(m, s);
     separate(m, s);

@@ -19,7 +19,9 @@
 
 namespace pfmc {
 
-enum class RunStatus : std::uint8_t { landed, terrain_strike, timeout, numerical_failure };
+/// `watchdog`: stopped by the wall-clock limit a campaign may set
+/// (--run-timeout-s), so its outcome depends on the machine, not only on its inputs.
+enum class RunStatus : std::uint8_t { landed, terrain_strike, timeout, numerical_failure, watchdog };
 const char* status_name(RunStatus s);
 
 inline constexpr double kUnset = std::numeric_limits<double>::quiet_NaN();
@@ -98,8 +100,12 @@ void validate(const Scenario& scenario, const RunInputs& inputs);
 /// set, and either pair search, gives the same record.
 /// Calls validate() first. A non-finite state ends the run as
 /// `numerical_failure`; a run not landed by time_limit_s ends as `timeout`.
-/// Never throws for numerical reasons.
+/// Never throws for numerical reasons. With `wall_clock_limit_s` > 0 a run
+/// still flying after that much wall-clock time stops and ends as
+/// `watchdog` (its parafoils still airborne too): the one way a record can
+/// depend on the machine, so it is off (0) unless asked for.
 RunResult simulate(const Scenario& scenario, const RunInputs& inputs, StepObserver* observer = nullptr,
-                   lanes::Isa isa = lanes::widest_isa(), PairSearch pairs = PairSearch::near);
+                   lanes::Isa isa = lanes::widest_isa(), PairSearch pairs = PairSearch::near,
+                   double wall_clock_limit_s = 0.0);
 
 }  // namespace pfmc

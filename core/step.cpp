@@ -1040,7 +1040,7 @@ RunResult finish(const Model& m, State& s) {
   double last_td = 0.0;
   for (int i = 0; i < n; ++i) {
     if (s.airborne[i] && r.parafoil_status[i] != RunStatus::numerical_failure)
-      r.parafoil_status[i] = s.failed ? RunStatus::numerical_failure : RunStatus::timeout;
+      r.parafoil_status[i] = s.failed ? RunStatus::numerical_failure : s.watchdog ? RunStatus::watchdog : RunStatus::timeout;
     if (!std::isnan(r.touchdown_time_s[i])) last_td = std::max(last_td, r.touchdown_time_s[i]);
   }
   r.flight_time_s = s.n_airborne > 0 ? s.t_s : last_td;
@@ -1059,7 +1059,9 @@ RunResult finish(const Model& m, State& s) {
   r.status = RunStatus::landed;
   for (RunStatus st : r.parafoil_status)
     if (st == RunStatus::numerical_failure) r.status = RunStatus::numerical_failure;
-  if (r.status != RunStatus::numerical_failure) {
+  // A run cut short has no outcome to report, even if a parafoil struck before the cut.
+  if (s.watchdog && r.status != RunStatus::numerical_failure) r.status = RunStatus::watchdog;
+  if (r.status == RunStatus::landed) {
     for (RunStatus st : r.parafoil_status)
       if (st == RunStatus::terrain_strike) r.status = RunStatus::terrain_strike;
   }

@@ -191,6 +191,7 @@ struct State {
   std::int64_t formation_count = 0;
   double last_unformed_time_s = 0.0;
   bool failed = false;
+  bool watchdog = false;  ///< stopped by the wall-clock limit (simulate())
 
   /// Parafoil i's state as one struct.
   VehicleState vehicle(int i) const;

@@ -306,11 +306,12 @@ lanes::Isa step_isa() {
   return isa < 0 ? lanes::widest_isa() : static_cast<lanes::Isa>(isa);
 }
 
-json simulate_record(const Campaign& c, std::uint64_t run, std::size_t case_index, StepObserver* observer) {
+json simulate_record(const Campaign& c, std::uint64_t run, std::size_t case_index, StepObserver* observer,
+                     double wall_clock_limit_s) {
   const RunDraws dr = draw_run(c.cases[case_index].dispersions, c.base, c.seed, run);
   const Scenario& sc = c.cases[case_index].scenario;
   const RunInputs in = apply_draws(dr, sc, c.seed, run);
-  const RunResult r = simulate(sc, in, observer, step_isa());
+  const RunResult r = simulate(sc, in, observer, step_isa(), PairSearch::near, wall_clock_limit_s);
   return run_record(r, run, c.cases[case_index].name, sc.gusts, in, dr);
 }
 
@@ -471,7 +472,7 @@ RunnerResult run_campaign(const Campaign& c, const std::string& out_dir, const R
     // A numerical failure is a status inside its record, never an exception.
     auto one = [&](std::size_t k) {
       (void)handed.load(std::memory_order_acquire);
-      lines[k] = simulate_record(c, next + k / nc, k % nc).dump() + '\n';
+      lines[k] = simulate_record(c, next + k / nc, k % nc, nullptr, opt.run_timeout_s).dump() + '\n';
       std::atomic_ref<char>(done[k]).store(1, std::memory_order_release);
     };
     if (opt.threads == 1) {

@@ -84,8 +84,9 @@ void set_step_isa(lanes::Isa isa);
 lanes::Isa step_isa();
 
 /// One simulated (run, case) pair as its runs.jsonl record.
+/// `wall_clock_limit_s` > 0 arms the watchdog of simulate().
 nlohmann::json simulate_record(const Campaign& c, std::uint64_t run, std::size_t case_index,
-                               StepObserver* observer = nullptr);
+                               StepObserver* observer = nullptr, double wall_clock_limit_s = 0.0);
 
 /// A run record as runs.jsonl holds it: the result fields (record_json), then
 /// the run fields of the table (run, case, gusts, inputs).
@@ -110,6 +111,10 @@ struct RunnerOptions {
   /// Non-zero asks the runner to stop: it finishes the block in flight,
   /// writes it and returns with `interrupted` set (a signal handler sets it).
   const std::atomic<int>* stop_requested = nullptr;
+  /// > 0: a (run, case) still flying after this much wall-clock time stops
+  /// as status `watchdog` (simulate()). Off by default: it is the one
+  /// setting that makes records depend on the machine.
+  double run_timeout_s = 0.0;
 };
 
 struct RunnerResult {

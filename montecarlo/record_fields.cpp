@@ -70,10 +70,11 @@ using B = Better;
 // intervals unchanged). Records write their keys in name order whatever
 // this order is (nlohmann::json objects are sorted).
 const std::array<RecordField, 29> kFields = {{
-    {"status", "", "run status: landed, terrain_strike, timeout or numerical_failure (the first that applies of "
-                   "numerical_failure > terrain_strike > timeout > landed)",
+    {"status", "", "run status: landed, terrain_strike, timeout, numerical_failure or watchdog (the first that "
+                   "applies of numerical_failure > watchdog > terrain_strike > timeout > landed; watchdog: stopped by "
+                   "the wall-clock limit --run-timeout-s)",
      F::result, S::category, B::none, [](const RunResult& r) { return json(status_name(r.status)); }},
-    {"parafoil_status", "", "per parafoil: landed, terrain_strike, timeout or numerical_failure", F::result, S::none,
+    {"parafoil_status", "", "per parafoil: landed, terrain_strike, timeout, numerical_failure or watchdog", F::result, S::none,
      B::none,
      [](const RunResult& r) {
        json a = json::array();
@@ -269,7 +270,8 @@ json record_schema() {
     if (f.summarised == Summarised::per_parafoil) j["per_parafoil_key"] = per_parafoil_key_for(f, "{i}");
     if (f.summarised == Summarised::category && f.name == "status") {
       j["values"] = json::array();
-      for (RunStatus s : {RunStatus::landed, RunStatus::terrain_strike, RunStatus::timeout, RunStatus::numerical_failure})
+      for (RunStatus s : {RunStatus::landed, RunStatus::terrain_strike, RunStatus::timeout, RunStatus::numerical_failure,
+                           RunStatus::watchdog})
         j["values"].push_back(status_name(s));
     }
     fields.push_back(j);

@@ -267,6 +267,13 @@ std::vector<Maker> command_cases() {
                       {"--runs", "twelve"}));
   m.push_back(command("--threads -1", [](const fs::path& d) { return "campaign " + kCampaign + " --threads -1 --out " + (d / "o").string(); },
                       {"--threads"}));
+  for (const char* t : {"0", "-1", "1e7", "soon", "nan"})
+    m.push_back(command(std::string("--run-timeout-s ") + t,
+                        [t](const fs::path& d) { return "campaign " + kCampaign + " --run-timeout-s " + t + " --out " + (d / "o").string(); },
+                        {"--run-timeout-s", std::string("\"") + t + "\""}));
+  m.push_back(command("sweep --run-timeout-s 0",
+                      [](const fs::path& d) { return "sweep " + (kConfigs / "sweep_gains.json").string() + " --run-timeout-s 0 --out " + (d / "o").string(); },
+                      {"--run-timeout-s", "\"0\""}));
   m.push_back(command("simulate --seed -1", [](const fs::path& d) { return "simulate " + kPaper + " --seed -1 --out " + (d / "s").string(); },
                       {"--seed", "\"-1\""}));
   m.push_back(command("simulate --seed 2^64",

@@ -405,3 +405,32 @@ TEST(CliSimulate, VanishingSvvResultantWritesTheSameBytesOnEveryInstructionSet) 
     EXPECT_EQ(slurp(out / "trajectory.csv"), trajectory) << isa;
   }
 }
+
+// --run-timeout-s through the real binary: a limit already passed stops every
+// simulation as `watchdog`, which the report counts and warns about; a limit
+// never reached gives the runs file of a campaign without one.
+TEST(CliCampaign, TheWallClockWatchdogMarksItsRunsAndTheReportSaysSo) {
+  const fs::path d = scratch();
+  const std::string campaign = std::string(PFMC_SOURCE_DIR) + "/configs/campaign_paper.json";
+  const std::string base = "campaign " + campaign + " --runs 2 --no-figures --out ";
+  const Result cut = run(base + (d / "cut").string() + " --run-timeout-s 1e-12", d);
+  EXPECT_EQ(cut.code, 3) << cut.err;  // every simulation failed: above max_failure_rate
+  std::istringstream lines(slurp(d / "cut" / "runs.jsonl"));
+  std::string line;
+  std::getline(lines, line);  // the header
+  int records = 0;
+  while (std::getline(lines, line)) {
+    EXPECT_EQ(json::parse(line)["status"], "watchdog") << line.substr(0, 200);
+    ++records;
+  }
+  EXPECT_EQ(records, 4);
+  const json rep = json::parse(slurp(d / "cut" / "report.json"));
+  for (const auto& [name, c] : rep["cases"].items()) EXPECT_EQ(c["status_counts"]["watchdog"], 2) << name;
+  EXPECT_DOUBLE_EQ(rep["provenance"]["execution"]["run_timeout_s"].get<double>(), 1e-12);
+  EXPECT_NE(slurp(d / "cut" / "report.md").find("4 simulations were stopped by the wall-clock watchdog"), std::string::npos);
+
+  ASSERT_EQ(run(base + (d / "plain").string(), d).code, 0);
+  ASSERT_EQ(run(base + (d / "loose").string() + " --run-timeout-s 1000", d).code, 0);
+  EXPECT_TRUE(slurp(d / "plain" / "runs.jsonl") == slurp(d / "loose" / "runs.jsonl"));
+  EXPECT_EQ(slurp(d / "loose" / "report.md").find("watchdog**"), std::string::npos);
+}

@@ -1,6 +1,7 @@
 // Single-parafoil behaviour on small scenarios written inline: the glide
 // ratio, wind drift, the paper's local-minimum claim (Fig. 3) and run statuses.
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -408,6 +409,28 @@ TEST(RunStatus, ARunNotLandedByTheTimeLimitIsATimeout) {
   EXPECT_EQ(r.parafoil_status[0], pfmc::RunStatus::timeout);
   EXPECT_TRUE(std::isnan(r.landing_error_m[0]));
   EXPECT_NEAR(r.flight_time_s, 30.0, 1e-9);
+}
+
+// The wall-clock watchdog: a limit already passed stops the run as `watchdog`
+// at once; a limit never reached leaves every bit of the record as it was.
+TEST(RunStatus, AWallClockLimitStopsTheRunAsWatchdogAndOneNotReachedChangesNothing) {
+  const pfmc::Scenario sc = parse(glide_scenario(3000.0, 1500.0));
+  const pfmc::RunInputs in = pfmc::nominal_inputs(sc, 1);
+  const pfmc::RunResult free = pfmc::simulate(sc, in);
+  ASSERT_EQ(free.status, pfmc::RunStatus::landed);
+  ASSERT_GT(free.steps, 1000);
+  const pfmc::RunResult cut = pfmc::simulate(sc, in, nullptr, pfmc::lanes::widest_isa(), pfmc::PairSearch::near, 1e-12);
+  EXPECT_EQ(cut.status, pfmc::RunStatus::watchdog);
+  EXPECT_EQ(cut.parafoil_status[0], pfmc::RunStatus::watchdog);
+  EXPECT_STREQ(pfmc::status_name(cut.status), "watchdog");
+  EXPECT_LT(cut.steps, 64);  // the clock is read every 64 steps
+  EXPECT_TRUE(std::isnan(cut.landing_error_m[0]));
+  const pfmc::RunResult loose = pfmc::simulate(sc, in, nullptr, pfmc::lanes::widest_isa(), pfmc::PairSearch::near, 1e6);
+  EXPECT_EQ(loose.status, free.status);
+  EXPECT_EQ(loose.steps, free.steps);
+  EXPECT_EQ(std::memcmp(&loose.landing_error_m[0], &free.landing_error_m[0], sizeof(double)), 0);
+  EXPECT_EQ(std::memcmp(&loose.touchdown_time_s[0], &free.touchdown_time_s[0], sizeof(double)), 0);
+  EXPECT_EQ(std::memcmp(&loose.max_bank_deg, &free.max_bank_deg, sizeof(double)), 0);
 }
 
 TEST(RunStatus, ANonFiniteStateEndsTheRunAsNumericalFailure) {
