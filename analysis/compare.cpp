@@ -136,6 +136,7 @@ std::vector<Setting> load_settings(const std::string& dir, const std::string& on
   std::vector<Setting> out;
   std::map<std::string, std::size_t> index;
   const auto on_header = [&](const json& header) {
+    refuse_shard(header, dir);
     for (const auto& c : header["cases"]) {
       const std::string name = c.get<std::string>();
       if (!only_case.empty() && name != only_case) continue;

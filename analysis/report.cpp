@@ -472,7 +472,7 @@ json build_report(const std::string& dir, const ExecutionInfo& exec, std::uint64
   std::map<std::string, CaseAcc> acc;
   PooledCounts overall;
   std::uint64_t max_run = 0;
-  const RunsFileSummary file = read_runs_file(dir, [](const json&) {}, [&](const json& r) {
+  const RunsFileSummary file = read_runs_file(dir, [&](const json& h) { refuse_shard(h, dir); }, [&](const json& r) {
     if (r["run"].get<std::uint64_t>() >= max_runs) return;  // a look of stop_when judges only its runs
     acc[r["case"].get<std::string>()].add(r);
     overall.add(r);

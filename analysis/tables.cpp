@@ -89,7 +89,7 @@ std::string csv(const std::vector<std::map<std::string, json>>& rows, const std:
 
 ExportResult export_tables(const std::string& dir, const std::string& out_dir) {
   std::vector<std::map<std::string, json>> runs, parafoils;
-  read_runs_file(dir, [](const json&) {}, [&](const json& r) {
+  read_runs_file(dir, [&](const json& h) { refuse_shard(h, dir); }, [&](const json& r) {
     std::map<std::string, json> row;
     for (auto it = r.begin(); it != r.end(); ++it) {
       if (it.key() == "inputs") {

@@ -35,6 +35,7 @@
 #include "app/process.hpp"
 #include "montecarlo/error.hpp"
 #include "montecarlo/folder_lock.hpp"
+#include "montecarlo/merge.hpp"
 #include "montecarlo/record_fields.hpp"
 #include "montecarlo/sweep.hpp"
 #include "core/lanes.hpp"
@@ -287,20 +288,64 @@ void refuse_existing_runs(const std::string& out, bool resume) {
     bad_input(out + "/runs.jsonl already exists: pass --resume to continue it, or choose another --out");
 }
 
+/// --shard I/N: shard I (from 0) of N; empty: not sharded.
+pfmc::Shard parse_shard(const std::string& text) {
+  pfmc::Shard s;
+  if (text.empty()) return s;
+  const std::size_t slash = text.find('/');
+  if (slash == std::string::npos) bad_input("--shard: expected I/N (shard I of N, counted from 0), got \"" + text + "\"");
+  s.count = parse_count("--shard (N of I/N)", text.substr(slash + 1), 1, kMaxRuns);
+  s.index = parse_count("--shard (I of I/N, counted from 0)", text.substr(0, slash), 0, s.count - 1);
+  return s;
+}
+
+json execution_json(const pfmc::ExecutionInfo& ex) {
+  return {{"threads", ex.threads},         {"start_time_utc", ex.start_time_utc}, {"wall_time_s", ex.wall_time_s},
+          {"runs_simulated", ex.runs_simulated}, {"step_loop_isa", ex.step_loop_isa}, {"run_timeout_s", ex.run_timeout_s}};
+}
+
+/// A shard's folder gets no report (its runs are not the campaign's): shard.json
+/// records what it ran, for the merged report's execution, and one line says what to do next.
+int finish_shard(const std::string& name, const std::string& out, const pfmc::RunnerOptions& opt, std::uint64_t all_runs,
+                 std::size_t cases, const pfmc::RunnerResult& res, const pfmc::ExecutionInfo& ex) {
+  const json sh = pfmc::shard_json(opt.shard, all_runs);
+  write_atomic(fs::path(out) / "shard.json", json{{"shard", sh}, {"execution", execution_json(ex)}}.dump(2) + "\n");
+  std::printf("%s: shard %llu/%llu, runs %llu to %llu x %zu cases (%llu resumed), %.1f s -> %s/runs.jsonl; join the shards "
+              "with `pfmc merge`\n",
+              name.c_str(), static_cast<unsigned long long>(opt.shard.index), static_cast<unsigned long long>(opt.shard.count),
+              static_cast<unsigned long long>(sh["first_run"].get<std::uint64_t>()),
+              static_cast<unsigned long long>(sh["end_run"].get<std::uint64_t>() - 1), cases,
+              static_cast<unsigned long long>(res.runs_resumed), res.wall_time_s, out.c_str());
+  return kExitOk;
+}
+
 struct CampaignArgs {
-  std::string file, out, runs_text, run_timeout_text;
+  std::string file, out, runs_text, run_timeout_text, shard_text;
   int threads = 0;
   bool resume = false, dry_run = false, progress = false, figures = true;
 };
+
+int finish_campaign(const pfmc::Campaign& c, const std::string& out, const json& rep, const pfmc::RunnerResult& res,
+                    bool figures);
 
 int cmd_campaign(const CampaignArgs& a) {
   check_threads(a.threads);
   const std::uint64_t runs_arg = a.runs_text.empty() ? 0 : parse_count("--runs", a.runs_text, 1, kMaxRuns);
   const double run_timeout_s = parse_run_timeout(a.run_timeout_text);
+  const pfmc::Shard shard = parse_shard(a.shard_text);
   require_kind(a.file, "campaign", "campaign");
   const pfmc::Campaign c = pfmc::load_campaign(a.file);
   const std::string out = a.out.empty() ? "reports/" + c.name : a.out;
   const std::uint64_t runs = runs_arg ? runs_arg : c.runs;
+  if (shard.count > 0) {
+    if (a.dry_run) bad_input("--shard: a dry run draws every run's inputs; run it without --shard");
+    if (c.stop.enabled)
+      bad_input(a.file + ": /stop_when: a campaign that may stop early looks at its runs in order, which shards cannot; "
+                         "run it without --shard, or remove stop_when");
+    if (shard.count > runs)
+      bad_input("--shard: expected at most " + std::to_string(runs) + " shards (one run each), got " + std::to_string(shard.count));
+    if (a.out.empty()) bad_input("--shard: expected --out too: every shard needs a folder of its own");
+  }
   const pfmc::FolderLock lock(out, g_command_line);
   if (a.dry_run) {
     // inputs.jsonl beside another campaign's runs would describe runs it does not hold.
@@ -322,9 +367,14 @@ int cmd_campaign(const CampaignArgs& a) {
   opt.runs = runs;
   opt.progress = a.progress || ::isatty(2);
   opt.run_timeout_s = run_timeout_s;
+  opt.shard = shard;
   pfmc::ExecutionInfo ex;
   pfmc::RunnerResult res;
   json rep;
+  if (shard.count > 0) {
+    res = run_runner(c, out, opt, ex);
+    return finish_shard(c.name, out, opt, runs, c.cases.size(), res, ex);
+  }
   if (!c.stop.enabled) {
     res = run_runner(c, out, opt, ex);
     rep = pfmc::build_report(out, ex);
@@ -369,12 +419,18 @@ int cmd_campaign(const CampaignArgs& a) {
   }
   // A resume that found nothing to do: the last execution that ran still describes the runs.
   if (ex.runs_simulated == 0) keep_old_execution(out, rep);
+  return finish_campaign(c, out, rep, res, a.figures);
+}
+
+/// The end of a campaign, run or merged: report, figures, the one line, the failure budget.
+int finish_campaign(const pfmc::Campaign& c, const std::string& out, const json& rep, const pfmc::RunnerResult& res,
+                    bool figures) {
   stop_if_signalled(out);
   if (rep.contains("torn_last_line"))
     std::fprintf(stderr, "note: %s/runs.jsonl ends in an incomplete line; the report leaves it out\n", out.c_str());
   pfmc::write_report(out, rep);
   write_schema(out);
-  if (a.figures) {
+  if (figures) {
     make_figures("campaign", out);
     pfmc::write_report(out, rep);  // report.md now links the figures
   }
@@ -577,11 +633,21 @@ SweepOutcome rank_sweep(const std::string& out, const std::vector<pfmc::Objectiv
   return o;
 }
 
+int finish_sweep(const pfmc::Sweep& sw, const std::string& file, const std::string& out, const pfmc::ExecutionInfo& ex,
+                 std::uint64_t runs_done, std::uint64_t confirm_runs, const pfmc::RunnerOptions& opt, bool figures);
+
 int cmd_sweep(const std::string& file, int threads, const std::string& out_arg, bool resume, bool figures,
-              std::uint64_t confirm_runs, bool force, double run_timeout_s) {
+              std::uint64_t confirm_runs, bool force, double run_timeout_s, const pfmc::Shard& shard) {
   check_threads(threads);
   require_kind(file, "sweep", "sweep");
   const pfmc::Sweep sw = pfmc::load_sweep(file);
+  if (shard.count > 0) {
+    if (confirm_runs > 0) bad_input("--shard: --confirm runs after the merge: `pfmc sweep SWEEP --out MERGED --resume --confirm N`");
+    if (shard.count > sw.campaign.runs)
+      bad_input("--shard: expected at most " + std::to_string(sw.campaign.runs) + " shards (one run each), got " +
+                std::to_string(shard.count));
+    if (out_arg.empty()) bad_input("--shard: expected --out too: every shard needs a folder of its own");
+  }
   if (sw.campaign.cases.size() > pfmc::kMaxSweepSettings + 1 && !force)
     bad_input(file + ": /grid: expected at most " + std::to_string(pfmc::kMaxSweepSettings) + " settings without --force, got " +
               std::to_string(sw.campaign.cases.size() - 1) + " (each setting flies every run; pass --force to run them all)");
@@ -597,9 +663,18 @@ int cmd_sweep(const std::string& file, int threads, const std::string& out_arg, 
   opt.resume = resume;
   opt.progress = ::isatty(2);
   opt.run_timeout_s = run_timeout_s;
+  opt.shard = shard;
   pfmc::ExecutionInfo ex;
   const pfmc::RunnerResult res = run_runner(sw.campaign, out, opt, ex);
   write_atomic(fs::path(out) / "sweep.json", sw.resolved.dump(2) + "\n");
+  if (shard.count > 0) return finish_shard(sw.name, out, opt, sw.campaign.runs, sw.campaign.cases.size(), res, ex);
+  return finish_sweep(sw, file, out, ex, res.runs_done, confirm_runs, opt, figures);
+}
+
+/// The end of a sweep, run or merged: report, comparison, ranking, the confirmation runs, figures.
+int finish_sweep(const pfmc::Sweep& sw, const std::string& file, const std::string& out, const pfmc::ExecutionInfo& ex,
+                 std::uint64_t runs_done, std::uint64_t confirm_runs, const pfmc::RunnerOptions& opt, bool figures) {
+  const fs::path confirm_dir = fs::path(out) / "confirm";
   const SweepOutcome main_result = rank_sweep(out, sw.objective, ex);
   json confirmation = nullptr;
   if (confirm_runs > 0) {
@@ -639,7 +714,7 @@ int cmd_sweep(const std::string& file, int threads, const std::string& out_arg, 
   write_atomic(fs::path(out) / "ranking.json",
                pfmc::ranking_json(main_result.ranking, main_result.verdict, confirmation).dump(2) + "\n");
   write_atomic(fs::path(out) / "sweep.md",
-               pfmc::sweep_markdown(sw.name, sw.campaign.cases.size(), res.runs_done, sw.objective, main_result.ranking,
+               pfmc::sweep_markdown(sw.name, sw.campaign.cases.size(), runs_done, sw.objective, main_result.ranking,
                                     main_result.verdict, main_result.comparison, confirmation));
   stop_if_signalled(out);
   if (figures) {
@@ -648,11 +723,59 @@ int cmd_sweep(const std::string& file, int threads, const std::string& out_arg, 
     pfmc::write_report(out, main_result.report);  // report.md now links the figures
   }
   std::printf("%s: %zu settings x %llu runs. %s\n", sw.name.c_str(), sw.campaign.cases.size(),
-              static_cast<unsigned long long>(res.runs_done), main_result.verdict["statement"].get<std::string>().c_str());
+              static_cast<unsigned long long>(runs_done), main_result.verdict["statement"].get<std::string>().c_str());
   if (!confirmation.is_null()) std::printf("%s\n", confirmation["statement"].get<std::string>().c_str());
   std::printf("-> %s/sweep.md\n", out.c_str());
   return kExitOk;
 }
+/// The merged report's execution: the shards' together (their shard.json), so that
+/// runs_simulated and the throughput count every shard's runs; wall_time_s is their sum.
+pfmc::ExecutionInfo merged_execution(const pfmc::MergeResult& m) {
+  pfmc::ExecutionInfo ex;
+  for (const pfmc::MergedShard& s : m.shards) {
+    try {
+      const json j = pfmc::read_json_file((fs::path(s.dir) / "shard.json").string());
+      const json e = j.value("execution", json::object());
+      ex.threads = std::max(ex.threads, e.value("threads", 0));
+      ex.wall_time_s += e.value("wall_time_s", 0.0);
+      ex.runs_simulated += e.value("runs_simulated", std::uint64_t{0});
+      const std::string start = e.value("start_time_utc", std::string());
+      if (!start.empty() && (ex.start_time_utc.empty() || start < ex.start_time_utc)) ex.start_time_utc = start;
+      if (ex.step_loop_isa.empty()) ex.step_loop_isa = e.value("step_loop_isa", std::string());
+      ex.run_timeout_s = std::max(ex.run_timeout_s, e.value("run_timeout_s", 0.0));
+    } catch (const std::exception&) {
+      // shard.json is for the execution figures only; the records have been checked
+    }
+  }
+  return ex;
+}
+
+int cmd_merge(const std::vector<std::string>& dirs, const std::string& out, bool figures) {
+  const pfmc::FolderLock lock(out, g_command_line);
+  const pfmc::MergeResult m = pfmc::merge_shards(dirs, out, g_command_line);
+  const std::size_t nc = m.header["cases"].size();
+  std::printf("merge: %zu shards of %s, %llu runs x %zu cases, each run once:\n", m.shards.size(),
+              m.header["campaign"].get<std::string>().c_str(), static_cast<unsigned long long>(m.runs), nc);
+  for (const pfmc::MergedShard& s : m.shards)
+    std::printf("  shard %llu/%llu  runs %llu to %llu  %s\n", static_cast<unsigned long long>(s.index),
+                static_cast<unsigned long long>(s.count), static_cast<unsigned long long>(s.first_run),
+                static_cast<unsigned long long>(s.end_run - 1), s.dir.c_str());
+  std::printf("  config hash %s, seed %s, model %s\n", m.header["config_hash"].get<std::string>().c_str(),
+              m.header["seed"].dump().c_str(), m.header["provenance"]["model_hash"].get<std::string>().c_str());
+  const pfmc::ExecutionInfo ex = merged_execution(m);
+  if (m.sweep) {
+    const std::string sweep_file = (fs::path(out) / "sweep.json").string();
+    const pfmc::Sweep sw = pfmc::read_resolved_sweep(sweep_file, (fs::path(out) / "campaign.json").string());
+    return finish_sweep(sw, sweep_file, out, ex, m.runs, 0, pfmc::RunnerOptions{}, figures);
+  }
+  const std::string cfile = (fs::path(out) / "campaign.json").string();
+  const pfmc::Campaign c = pfmc::parse_campaign(pfmc::read_json_file(cfile), cfile, out);
+  pfmc::RunnerResult res;
+  res.runs_done = m.runs;
+  res.wall_time_s = ex.wall_time_s;
+  return finish_campaign(c, out, pfmc::build_report(out, ex), res, figures);
+}
+
 /// The verb closest to a mistyped one (edit distance at most 3), or "".
 std::string nearest_word(const std::string& w, const std::vector<std::string>& words) {
   std::string best;
@@ -727,6 +850,10 @@ int main(int argc, char** argv) {
       "stop a simulation still flying after S seconds of wall-clock time, as status watchdog (off by default: "
       "records then depend on the machine)";
   campaign->add_option("--run-timeout-s", camp.run_timeout_text, watchdog_help);
+  const char* shard_help =
+      "run only shard I of N (I from 0): the contiguous runs [I*T/N, (I+1)*T/N) of the T runs, with their seeds in the "
+      "whole campaign; join the shards with `pfmc merge`";
+  campaign->add_option("--shard", camp.shard_text, shard_help);
   bool no_figures = false;
   campaign->add_flag("--no-figures", no_figures, "skip the matplotlib figures");
 
@@ -759,8 +886,16 @@ int main(int argc, char** argv) {
   sweep->add_option("--out", sw_out, "output directory (default: reports/<sweep name>)");
   sweep->add_flag("--resume", sw_resume, "continue a killed sweep in --out");
   sweep->add_flag("--force", sw_force, "run a grid of more settings than pfmc::kMaxSweepSettings");
-  std::string sw_run_timeout;
+  std::string sw_run_timeout, sw_shard;
   sweep->add_option("--run-timeout-s", sw_run_timeout, watchdog_help);
+  sweep->add_option("--shard", sw_shard, shard_help);
+
+  std::vector<std::string> mg_dirs;
+  std::string mg_out;
+  auto* merge = app.add_subcommand("merge", "join the shard folders of a campaign or sweep into the folder one process writes");
+  merge->add_option("dirs", mg_dirs, "the shards' output folders, in any order")->required();
+  merge->add_option("--out", mg_out, "output folder of the merged campaign (new)")->required();
+  merge->add_flag("--no-figures", no_figures, "skip the matplotlib figures");
   sweep->add_option("--confirm", sw_confirm,
                     "re-run the leading settings (at most three) and the baseline on N fresh runs (campaign seed + 1) "
                     "into OUT/confirm and report whether the lead holds");
@@ -829,7 +964,8 @@ int main(int argc, char** argv) {
     if (*sweep)
       return cmd_sweep(sw_file, sw_threads, sw_out, sw_resume, !no_figures,
                        sw_confirm.empty() ? 0 : parse_count("--confirm", sw_confirm, 1, kMaxRuns), sw_force,
-                       parse_run_timeout(sw_run_timeout));
+                       parse_run_timeout(sw_run_timeout), parse_shard(sw_shard));
+    if (*merge) return cmd_merge(mg_dirs, mg_out, !no_figures);
     if (*replay) return cmd_replay(rp_dir, rp_run, rp_case, rp_out);
     if (*exporter) return cmd_export(ex_dir, ex_out);
   } catch (const Interrupted& i) {

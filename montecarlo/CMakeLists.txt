@@ -11,6 +11,7 @@ add_library(pfmc_montecarlo
   dispersion.cpp
   campaign.cpp
   folder_lock.cpp
+  merge.cpp
   sweep.cpp
 )
 add_library(pfmc::montecarlo ALIAS pfmc_montecarlo)

@@ -357,7 +357,7 @@ namespace {
 /// Reads an existing runs.jsonl for --resume through the one reader: checks
 /// that the header is this campaign's and returns the byte length of its
 /// complete runs and how many there are.
-std::pair<std::uintmax_t, std::uint64_t> scan_for_resume(const Campaign& c, const fs::path& dir) {
+std::pair<std::uintmax_t, std::uint64_t> scan_for_resume(const Campaign& c, const fs::path& dir, const json& want_header) {
   const std::string file = (dir / "runs.jsonl").string();
   const auto check = [&](const json& h) {
     const std::string want = records_hash(c);
@@ -371,7 +371,10 @@ std::pair<std::uintmax_t, std::uint64_t> scan_for_resume(const Campaign& c, cons
       throw Error(ErrorKind::bad_input, file + ": was written by another version of the simulation code (model hash " + had +
                                             ", this build " + kPfmcModelHash + "); refusing to resume (start it again in a new --out)");
     // The hash covers the campaign; these say the header itself was not edited.
-    const json want_header = runs_header(c);
+    if (h.value("shard", json()) != want_header.value("shard", json()))
+      throw Error(ErrorKind::bad_input, file + ":1: /shard: expected " + want_header.value("shard", json()).dump() +
+                                            " (this command's shard; null: not sharded), got " + h.value("shard", json()).dump() +
+                                            "; refusing to resume (resume with the --shard and --runs the folder was started with)");
     for (const char* key : {"cases", "seed", "dispersion_hash", "campaign"})
       if (h[key] != want_header[key])
         throw Error(ErrorKind::bad_input, file + ":1: /" + std::string(key) + ": expected " + want_header[key].dump() +
@@ -423,23 +426,40 @@ class AppendFile {
 
 }  // namespace
 
+std::pair<std::uint64_t, std::uint64_t> shard_runs(const Shard& shard, std::uint64_t total) {
+  if (shard.count == 0) return {0, total};
+  // Products stay below 2^64: total ≤ 10^7 runs, and index < count ≤ total.
+  return {shard.index * total / shard.count, (shard.index + 1) * total / shard.count};
+}
+
+json shard_json(const Shard& shard, std::uint64_t total) {
+  const auto [first, end] = shard_runs(shard, total);
+  return {{"index", shard.index}, {"count", shard.count}, {"runs", total}, {"first_run", first}, {"end_run", end}};
+}
+
 RunnerResult run_campaign(const Campaign& c, const std::string& out_dir, const RunnerOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
-  const std::uint64_t total = opt.runs ? opt.runs : c.runs;
+  const std::uint64_t all_runs = opt.runs ? opt.runs : c.runs;
+  if (opt.shard.count > 0 && !(opt.shard.index < opt.shard.count && opt.shard.count <= all_runs))
+    throw Error(ErrorKind::bad_input, "--shard: expected I/N with 0 <= I < N <= " + std::to_string(all_runs) + " (the runs), got " +
+                                          std::to_string(opt.shard.index) + "/" + std::to_string(opt.shard.count));
+  const auto [first, total] = shard_runs(opt.shard, all_runs);
+  json header = runs_header(c);
+  if (opt.shard.count > 0) header["shard"] = shard_json(opt.shard, all_runs);
   const fs::path file = fs::path(out_dir) / "runs.jsonl";
   fs::create_directories(out_dir);
   RunnerResult res;
-  std::uint64_t next = 0;
+  std::uint64_t next = first;
   const bool has_records = fs::exists(file) && fs::file_size(file) > 0;
   if (opt.resume && has_records) {
-    const auto [bytes, runs_found] = scan_for_resume(c, out_dir);
+    const auto [bytes, runs_found] = scan_for_resume(c, out_dir, header);
     fs::resize_file(file, bytes);
-    next = std::min(runs_found, total);
-    res.runs_resumed = next;
+    next = first + std::min(runs_found, total - first);
+    res.runs_resumed = next - first;
   } else if (fs::exists(file) && !opt.resume) {
     throw Error(ErrorKind::bad_input, file.string() + " already exists: use --resume to continue it or another --out");
   } else {
-    write_file_atomic(file.string(), runs_header(c).dump() + "\n");  // absent, or empty from a kill before any header
+    write_file_atomic(file.string(), header.dump() + "\n");  // absent, or empty from a kill before any header
   }
   write_file_atomic((fs::path(out_dir) / "campaign.json").string(), c.resolved.dump(2) + "\n");  // for replay
   AppendFile out(file);
@@ -488,10 +508,11 @@ RunnerResult run_campaign(const Campaign& c, const std::string& out_dir, const R
     out.append_and_sync(block);
     next = end;
     if (opt.progress)
-      progress_line(next, total, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), started_at);
+      progress_line(next - first, total - first, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+                    started_at - first);
   }
   if (opt.progress) std::fprintf(stderr, "\n");
-  res.runs_done = next;
+  res.runs_done = next - first;
   res.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;
 }

@@ -103,6 +103,20 @@ nlohmann::json case_scenario_json(const Campaign& c, std::size_t case_index);
 /// The sampled inputs of one (run, case) pair, as in runs.jsonl's "inputs".
 nlohmann::json sampled_inputs(const Campaign& c, std::uint64_t run, std::size_t case_index);
 
+/// Shard `index` of `count` of a campaign's T runs (0 ≤ index < count ≤ T):
+/// the contiguous run indices [⌊index·T/count⌋, ⌊(index+1)·T/count⌋), each
+/// with the seeds it has in the whole campaign. count 0: not sharded.
+struct Shard {
+  std::uint64_t index = 0;
+  std::uint64_t count = 0;
+};
+
+/// [first, end) of the runs of `shard` out of `total` ({0, total} when not sharded).
+std::pair<std::uint64_t, std::uint64_t> shard_runs(const Shard& shard, std::uint64_t total);
+
+/// The runs header's "shard" object: index, count, runs (T), first_run, end_run.
+nlohmann::json shard_json(const Shard& shard, std::uint64_t total);
+
 struct RunnerOptions {
   int threads = 0;          ///< 0: all cores; 1: the serial reference path
   bool resume = false;
@@ -115,11 +129,14 @@ struct RunnerOptions {
   /// as status `watchdog` (simulate()). Off by default: it is the one
   /// setting that makes records depend on the machine.
   double run_timeout_s = 0.0;
+  /// Run only this shard's runs (of `runs`, or the campaign's), into a runs
+  /// file whose header carries a "shard" object; `pfmc merge` joins the shards.
+  Shard shard;
 };
 
 struct RunnerResult {
-  std::uint64_t runs_done = 0;      ///< runs present at the end (all cases)
-  std::uint64_t runs_resumed = 0;   ///< runs found in the file at start
+  std::uint64_t runs_done = 0;      ///< runs present at the end (all cases; of the shard when sharded)
+  std::uint64_t runs_resumed = 0;   ///< runs found in the file at start (likewise)
   std::uint64_t failures = 0;       ///< records whose status is not `landed`
   std::uint64_t records = 0;
   double wall_time_s = 0.0;

@@ -138,6 +138,14 @@ void check_header(const json& h, const std::string& file) {
     }
     return true;
   });
+  if (h.contains("shard"))
+    need("shard", "an object of non-negative integers index < count and first_run <= end_run <= runs", [](const json& v) {
+      if (!v.is_object()) return false;
+      for (const char* k : {"index", "count", "runs", "first_run", "end_run"})
+        if (!v.contains(k) || !v[k].is_number_unsigned()) return false;
+      const auto u = [&](const char* k) { return v[k].get<std::uint64_t>(); };
+      return u("index") < u("count") && u("first_run") <= u("end_run") && u("end_run") <= u("runs");
+    });
   if (h.contains("primary_endpoints")) need("primary_endpoints", "an array of names", [](const json& v) {
       if (!v.is_array()) return false;
       for (const json& e : v)
@@ -185,6 +193,16 @@ void check_record(const json& r, const std::string& file, std::size_t line) {
 
 }  // namespace
 
+void refuse_shard(const json& header, const std::string& dir) {
+  if (!header.contains("shard")) return;
+  const json& sh = header["shard"];
+  throw Error(ErrorKind::bad_input,
+              (std::filesystem::path(dir) / "runs.jsonl").string() + ": /shard: holds shard " + sh["index"].dump() + "/" +
+                  sh["count"].dump() + " of campaign " + header["campaign"].dump() + " (runs " + sh["first_run"].dump() + " to " +
+                  std::to_string(sh["end_run"].get<std::uint64_t>() - 1) +
+                  " only); join the shards first with `pfmc merge DIR... --out DIR` and use the merged folder");
+}
+
 RunsFileSummary read_runs_file(const std::string& dir, const std::function<void(const json&)>& on_header,
                                const std::function<void(const json&)>& on_record) {
   const std::filesystem::path path = std::filesystem::path(dir) / "runs.jsonl";
@@ -203,6 +221,10 @@ RunsFileSummary read_runs_file(const std::string& dir, const std::function<void(
   }
   check_header(s.header, file);
   for (const json& c : s.header["cases"]) s.cases.push_back(c.get<std::string>());
+  if (s.sharded()) {
+    s.first_run = s.header["shard"]["first_run"].get<std::uint64_t>();
+    s.end_run = s.header["shard"]["end_run"].get<std::uint64_t>();
+  }
   on_header(s.header);
   const std::size_t nc = s.cases.size();
   std::uintmax_t pos = line.size() + 1;
@@ -226,7 +248,10 @@ RunsFileSummary read_runs_file(const std::string& dir, const std::function<void(
     const std::string& name = r["case"].get_ref<const std::string&>();
     const auto k = std::find(s.cases.begin(), s.cases.end(), name);
     if (k == s.cases.end()) runs_error(file, lineno, "/case: \"" + name + "\" is not one of the header's cases");
-    const std::uint64_t want_run = s.records / nc;
+    const std::uint64_t want_run = s.first_run + s.records / nc;
+    if (run >= s.end_run)
+      runs_error(file, lineno, "/run: " + std::to_string(run) + " is beyond this shard's runs " + std::to_string(s.first_run) +
+                                   " to " + std::to_string(s.end_run - 1) + " (header /shard)");
     const std::size_t want_case = static_cast<std::size_t>(s.records % nc), has_case = static_cast<std::size_t>(k - s.cases.begin());
     if (run != want_run || has_case != want_case) {
       const bool behind = run < want_run || (run == want_run && has_case < want_case);

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -48,6 +49,11 @@ struct RunsFileSummary {
   /// resume keeps.
   std::uintmax_t complete_bytes = 0;
   bool torn_last_line = false;      ///< a last line without its newline (a running or killed campaign), ignored
+  /// The runs the file may hold, [first_run, end_run): a shard's (header
+  /// "shard"), else from 0 on without end.
+  std::uint64_t first_run = 0;
+  std::uint64_t end_run = std::numeric_limits<std::uint64_t>::max();
+  bool sharded() const { return header.contains("shard"); }
 };
 
 /// Reads DIR/runs.jsonl, the one reader behind report, compare, export and
@@ -58,8 +64,13 @@ struct RunsFileSummary {
 /// file, the line and the key: an empty file, a header without one of its
 /// keys or with a key of the wrong type, a line that is not JSON, a record
 /// of a case the header does not list, a record out of order (a duplicate or
-/// a gap: records come in run order, the header's cases in turn), a record
+/// a gap: records come in run order from the shard's first run, the
+/// header's cases in turn; a run beyond the shard's), a record
 /// without one of the table's fields or with one of the wrong type.
+/// Throws Error (bad_input) when `header` (of DIR/runs.jsonl) is a shard's:
+/// statistics over one shard's runs would pass for the campaign's.
+void refuse_shard(const nlohmann::json& header, const std::string& dir);
+
 RunsFileSummary read_runs_file(const std::string& dir, const std::function<void(const nlohmann::json&)>& on_header,
                                const std::function<void(const nlohmann::json&)>& on_record);
 

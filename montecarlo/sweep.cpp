@@ -74,6 +74,42 @@ std::string objective_metrics() {
   return s;
 }
 
+
+/// The ranking criteria of /objective (default: collision, then landing_error_max_m:p95).
+std::vector<Objective> parse_objective(const json& j, Reader& rd) {
+  std::vector<Objective> out;
+  const json objective = j.value("objective", json::array({"collision", "landing_error_max_m:p95"}));
+  if (!objective.is_array() || objective.empty()) rd.fail("/objective", "a non-empty array of criteria", show(objective));
+  else
+    for (std::size_t k = 0; k < objective.size(); ++k) {
+      const std::string ptr = "/objective/" + std::to_string(k);
+      if (!objective[k].is_string()) {
+        rd.fail(ptr, "a criterion such as \"collision\" or \"landing_error_max_m:p95\"", show(objective[k]));
+        continue;
+      }
+      const std::string o = objective[k].get<std::string>();
+      Objective ob;
+      const auto colon = o.find(':');
+      ob.name = o.substr(0, colon);
+      ob.statistic = colon == std::string::npos ? "" : o.substr(colon + 1);
+      // Events and metrics come from the table of record fields: a metric
+      // ranks if it has a direction (compare tests the same ones).
+      const RecordEvent* event = find_record_event(ob.name);
+      const RecordField* metric = find_record_field(ob.name);
+      const bool is_event = event != nullptr;
+      const bool metric_ok = metric && metric->summarised == Summarised::per_run && metric->better != Better::none;
+      const bool stat_ok = ob.statistic == "mean" || ob.statistic == "p50" || ob.statistic == "p95" || ob.statistic == "p99" ||
+                           ob.statistic == "max" || ob.statistic == "min" || ob.statistic == "p05";
+      if (is_event != ob.statistic.empty() || (!is_event && (!stat_ok || !metric_ok)))
+        rd.fail(ptr, "an event (" + objective_events() + ") or metric:statistic (metrics " + objective_metrics() +
+                         "; statistics mean, min, p05, p50, p95, p99, max)",
+                show(objective[k]));
+      ob.higher_is_better = is_event ? !event->occurrence_is_bad : metric_ok && metric->better == Better::higher;
+      out.push_back(ob);
+    }
+  return out;
+}
+
 }  // namespace
 
 Sweep load_sweep(const std::string& path) {
@@ -193,35 +229,7 @@ Sweep load_sweep(const std::string& path) {
         cases.push_back(setting(rd.string(s[k], "name", ptr, "setting" + std::to_string(k)), patch, disp));
       }
   }
-  const json objective = j.value("objective", json::array({"collision", "landing_error_max_m:p95"}));
-  if (!objective.is_array() || objective.empty()) rd.fail("/objective", "a non-empty array of criteria", show(objective));
-  else
-    for (std::size_t k = 0; k < objective.size(); ++k) {
-      const std::string ptr = "/objective/" + std::to_string(k);
-      if (!objective[k].is_string()) {
-        rd.fail(ptr, "a criterion such as \"collision\" or \"landing_error_max_m:p95\"", show(objective[k]));
-        continue;
-      }
-      const std::string o = objective[k].get<std::string>();
-      Objective ob;
-      const auto colon = o.find(':');
-      ob.name = o.substr(0, colon);
-      ob.statistic = colon == std::string::npos ? "" : o.substr(colon + 1);
-      // Events and metrics come from the table of record fields: a metric
-      // ranks if it has a direction (compare tests the same ones).
-      const RecordEvent* event = find_record_event(ob.name);
-      const RecordField* metric = find_record_field(ob.name);
-      const bool is_event = event != nullptr;
-      const bool metric_ok = metric && metric->summarised == Summarised::per_run && metric->better != Better::none;
-      const bool stat_ok = ob.statistic == "mean" || ob.statistic == "p50" || ob.statistic == "p95" || ob.statistic == "p99" ||
-                           ob.statistic == "max" || ob.statistic == "min" || ob.statistic == "p05";
-      if (is_event != ob.statistic.empty() || (!is_event && (!stat_ok || !metric_ok)))
-        rd.fail(ptr, "an event (" + objective_events() + ") or metric:statistic (metrics " + objective_metrics() +
-                         "; statistics mean, min, p05, p50, p95, p99, max)",
-                show(objective[k]));
-      ob.higher_is_better = is_event ? !event->occurrence_is_bad : metric_ok && metric->better == Better::higher;
-      sw.objective.push_back(ob);
-    }
+  sw.objective = parse_objective(j, rd);
   if (!problems.empty()) throw ConfigError(problems);
 
   campaign["cases"] = cases;
@@ -230,6 +238,22 @@ Sweep load_sweep(const std::string& path) {
   sw.campaign = parse_campaign(campaign, path + " (the sweep's campaign)", campaign_dir);
   sw.resolved = j;
   sw.resolved["campaign"] = sw.campaign.resolved;
+  return sw;
+}
+
+Sweep read_resolved_sweep(const std::string& sweep_json, const std::string& campaign_json) {
+  const json j = read_json_file(sweep_json);
+  std::vector<ConfigProblem> problems;
+  Reader rd(sweep_json, problems);
+  Sweep sw;
+  if (!rd.object(j, "", {"kind", "name", "description", "campaign", "case", "runs", "grid", "settings", "objective"}))
+    throw ConfigError(problems);
+  sw.name = rd.string(j, "name", "", sw.name);
+  sw.objective = parse_objective(j, rd);
+  if (!problems.empty()) throw ConfigError(problems);
+  const std::string dir = fs::path(campaign_json).parent_path().string();
+  sw.campaign = parse_campaign(read_json_file(campaign_json), campaign_json, dir);
+  sw.resolved = j;
   return sw;
 }
 

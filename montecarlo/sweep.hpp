@@ -41,4 +41,9 @@ inline constexpr std::size_t kHardMaxSweepSettings = 10000;
 /// Throws ConfigError listing every problem.
 Sweep load_sweep(const std::string& path);
 
+/// The sweep a folder ran, from what it wrote: sweep.json (the resolved
+/// sweep, for its name and objective) and campaign.json (its campaign, the
+/// settings as cases). `pfmc merge` ranks a sharded sweep with it.
+Sweep read_resolved_sweep(const std::string& sweep_json, const std::string& campaign_json);
+
 }  // namespace pfmc

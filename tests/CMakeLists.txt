@@ -56,6 +56,8 @@ pfmc_test(test_allocation LABELS unit)
 pfmc_test(test_campaign LABELS campaign)
 pfmc_test(test_reproduce LABELS campaign)
 pfmc_test(test_interrupt LABELS campaign)
+pfmc_test(test_shards LABELS campaign)
+add_dependencies(test_shards pfmc)
 # The golden runs once more under each narrower instruction set of the step
 # loop's lanes (where the processor runs it, else under the widest it does).
 foreach(isa generic avx2)

@@ -271,6 +271,27 @@ std::vector<Maker> command_cases() {
     m.push_back(command(std::string("--run-timeout-s ") + t,
                         [t](const fs::path& d) { return "campaign " + kCampaign + " --run-timeout-s " + t + " --out " + (d / "o").string(); },
                         {"--run-timeout-s", std::string("\"") + t + "\""}));
+  for (const char* t : {"4/4", "1", "a/b", "0/0", "-1/4", "1/-4", "0/41"})
+    m.push_back(command(std::string("--shard ") + t,
+                        [t](const fs::path& d) { return "campaign " + kCampaign + " --runs 40 --shard " + t + " --out " + (d / "o").string(); },
+                        {"--shard"}));
+  m.push_back(command("--shard without --out", [](const fs::path&) { return "campaign " + kCampaign + " --shard 0/4"; },
+                      {"--shard: expected --out too"}));
+  m.push_back(command("--shard with --dry-run",
+                      [](const fs::path& d) { return "campaign " + kCampaign + " --shard 0/4 --dry-run --out " + (d / "o").string(); },
+                      {"--shard: a dry run"}));
+  m.push_back(command("sweep --shard with --confirm",
+                      [](const fs::path& d) {
+                        return "sweep " + (kConfigs / "sweep_gains.json").string() + " --shard 0/2 --confirm 10 --out " + (d / "o").string();
+                      },
+                      {"--shard: --confirm runs after the merge"}));
+  m.push_back(command("merge without --out", [](const fs::path& d) { return "merge " + (d / "a").string(); }, {"--out"}));
+  m.push_back(command("merge of a folder that is not a shard",
+                      [](const fs::path& d) {
+                        fs::create_directories(d / "empty");
+                        return "merge " + (d / "empty").string() + " --out " + (d / "m").string();
+                      },
+                      {"empty/runs.jsonl: cannot be read"}));
   m.push_back(command("sweep --run-timeout-s 0",
                       [](const fs::path& d) { return "sweep " + (kConfigs / "sweep_gains.json").string() + " --run-timeout-s 0 --out " + (d / "o").string(); },
                       {"--run-timeout-s", "\"0\""}));
