@@ -64,13 +64,19 @@ std::string value_text(const json& v) {
 
 std::string objective_events() {
   std::string s;
-  for (const RecordEvent& e : record_events()) s += (s.empty() ? "" : ", ") + std::string(e.name);
+  for (const RecordEvent& e : record_events()) {
+    if (!s.empty()) s += ", ";
+    s += e.name;
+  }
   return s;
 }
 
 std::string objective_metrics() {
   std::string s;
-  for (const RecordField* f : directed_metrics()) s += (s.empty() ? "" : ", ") + std::string(f->name);
+  for (const RecordField* f : directed_metrics()) {
+    if (!s.empty()) s += ", ";
+    s += f->name;
+  }
   return s;
 }
 

@@ -237,3 +237,34 @@ TEST(Shards, ACampaignThatMayStopEarlyIsNotSharded) {
   EXPECT_NE(r.err.find("/stop_when: a campaign that may stop early"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(d / "s0" / "runs.jsonl"));
 }
+
+// docs/cluster.md's Slurm scripts, run as the document says, with a stand-in
+// for sbatch (tests/data/fake-sbatch) that runs the array's tasks here: the
+// merged study is the single-process campaign. The document shows the scripts
+// verbatim, so what it tells users to copy is what this test runs.
+TEST(Shards, TheSlurmScriptsOfTheClusterGuideRunAsAnArrayAndMerge) {
+  const fs::path d = scratch();
+  const fs::path src(PFMC_SOURCE_DIR);
+  const std::string guide = slurp(src / "docs" / "cluster.md");
+  for (const char* f : {"submit.sh", "pfmc-array.sbatch", "pfmc-merge.sbatch"}) {
+    const std::string text = slurp(src / "scripts" / "cluster" / f);
+    ASSERT_FALSE(text.empty()) << f;
+    EXPECT_NE(guide.find(text), std::string::npos) << "docs/cluster.md does not show scripts/cluster/" << f << " as it is";
+  }
+  fs::create_directories(d / "bin");
+  fs::create_directories(d / "slurm");
+  fs::create_symlink(src / "tests" / "data" / "fake-sbatch", d / "bin" / "sbatch");
+  const std::string env = "PATH=" + (d / "bin").string() + ":$PATH FAKE_SLURM_DIR=" + (d / "slurm").string() +
+                          " PFMC=" + std::string(PFMC_BINARY) + " EXTRA='--runs " + std::to_string(kRuns) + "'";
+  const std::string cmd = env + " bash " + (src / "scripts" / "cluster" / "submit.sh").string() + " campaign " + kCampaign + " " +
+                          (d / "study").string() + " 4 >" + (d / "stdout.txt").string() + " 2>" + (d / "stderr.txt").string();
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << slurp(d / "stderr.txt") << slurp(d / "slurm" / "1002.out");
+  EXPECT_NE(slurp(d / "stdout.txt").find("array job 1001 (4 shards), merge job 1002"), std::string::npos) << slurp(d / "stdout.txt");
+  const std::string submitted = slurp(d / "slurm" / "submitted");
+  EXPECT_NE(submitted.find("--array=0-3"), std::string::npos) << submitted;
+  EXPECT_NE(submitted.find("--dependency=afterok:1001"), std::string::npos) << submitted;
+  for (int i = 0; i < 4; ++i) EXPECT_TRUE(fs::exists(d / "study" / ("shard-" + std::to_string(i)) / "shard.json")) << i;
+  EXPECT_TRUE(slurp(d / "study" / "merged" / "runs.jsonl") == reference().runs) << slurp(d / "slurm" / "1002.out");
+  EXPECT_TRUE(report_without_execution(d / "study" / "merged") == reference().report);
+}
