@@ -13,7 +13,9 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <stdexcept>
+#include <tuple>
 
 #include <oneapi/tbb/global_control.h>
 #include <oneapi/tbb/parallel_for.h>
@@ -384,45 +386,11 @@ std::pair<std::uintmax_t, std::uint64_t> scan_for_resume(const Campaign& c, cons
   return {s.complete_bytes, s.complete_runs};
 }
 
-void progress_line(std::uint64_t done, std::uint64_t total, double elapsed_s, std::uint64_t started_at) {
-  const double rate = elapsed_s > 0.0 ? static_cast<double>(done - started_at) / elapsed_s : 0.0;
-  const double eta = rate > 0.0 ? static_cast<double>(total - done) / rate : 0.0;
-  std::fprintf(stderr, "\r[pfmc] %llu/%llu runs, %.1f runs/s, ETA %.0f s   ", static_cast<unsigned long long>(done),
-               static_cast<unsigned long long>(total), rate, eta);
-  std::fflush(stderr);
-}
 
 }  // namespace
 
 namespace {
 
-/// runs.jsonl opened for appending whole blocks: one write loop per block and
-/// an fsync, so the file on disk always ends in a complete block or a torn
-/// last line that a resume drops.
-class AppendFile {
- public:
-  explicit AppendFile(const fs::path& path) : path_(path.string()) {
-    fd_ = ::open(path_.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
-    if (fd_ < 0) throw Error(ErrorKind::runtime, "cannot write " + path_ + ": " + std::strerror(errno));
-  }
-  AppendFile(const AppendFile&) = delete;
-  AppendFile& operator=(const AppendFile&) = delete;
-  ~AppendFile() { ::close(fd_); }
-  void append_and_sync(const std::string& bytes) {
-    std::size_t done = 0;
-    while (done < bytes.size()) {
-      const ssize_t w = ::write(fd_, bytes.data() + done, bytes.size() - done);
-      if (w < 0 && errno == EINTR) continue;
-      if (w <= 0) throw Error(ErrorKind::runtime, "write to " + path_ + " failed: " + std::strerror(errno));
-      done += static_cast<std::size_t>(w);
-    }
-    if (::fdatasync(fd_) != 0) throw Error(ErrorKind::runtime, "sync of " + path_ + " failed: " + std::strerror(errno));
-  }
-
- private:
-  std::string path_;
-  int fd_ = -1;
-};
 
 }  // namespace
 
@@ -437,82 +405,118 @@ json shard_json(const Shard& shard, std::uint64_t total) {
   return {{"index", shard.index}, {"count", shard.count}, {"runs", total}, {"first_run", first}, {"end_run", end}};
 }
 
-RunnerResult run_campaign(const Campaign& c, const std::string& out_dir, const RunnerOptions& opt) {
-  const auto t0 = std::chrono::steady_clock::now();
+RunsFile::RunsFile(const Campaign& c, const std::string& out_dir, const RunnerOptions& opt) {
   const std::uint64_t all_runs = opt.runs ? opt.runs : c.runs;
   if (opt.shard.count > 0 && !(opt.shard.index < opt.shard.count && opt.shard.count <= all_runs))
     throw Error(ErrorKind::bad_input, "--shard: expected I/N with 0 <= I < N <= " + std::to_string(all_runs) + " (the runs), got " +
                                           std::to_string(opt.shard.index) + "/" + std::to_string(opt.shard.count));
-  const auto [first, total] = shard_runs(opt.shard, all_runs);
+  std::tie(first_, end_) = shard_runs(opt.shard, all_runs);
   json header = runs_header(c);
   if (opt.shard.count > 0) header["shard"] = shard_json(opt.shard, all_runs);
   const fs::path file = fs::path(out_dir) / "runs.jsonl";
+  path_ = file.string();
   fs::create_directories(out_dir);
-  RunnerResult res;
-  std::uint64_t next = first;
+  next_ = first_;
   const bool has_records = fs::exists(file) && fs::file_size(file) > 0;
   if (opt.resume && has_records) {
     const auto [bytes, runs_found] = scan_for_resume(c, out_dir, header);
     fs::resize_file(file, bytes);
-    next = first + std::min(runs_found, total - first);
-    res.runs_resumed = next - first;
+    next_ = first_ + std::min(runs_found, end_ - first_);
   } else if (fs::exists(file) && !opt.resume) {
-    throw Error(ErrorKind::bad_input, file.string() + " already exists: use --resume to continue it or another --out");
+    throw Error(ErrorKind::bad_input, path_ + " already exists: use --resume to continue it or another --out");
   } else {
-    write_file_atomic(file.string(), header.dump() + "\n");  // absent, or empty from a kill before any header
+    write_file_atomic(path_, header.dump() + "\n");  // absent, or empty from a kill before any header
   }
+  resumed_ = next_ - first_;
   write_file_atomic((fs::path(out_dir) / "campaign.json").string(), c.resolved.dump(2) + "\n");  // for replay
-  AppendFile out(file);
+  fd_ = ::open(path_.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
+  if (fd_ < 0) throw Error(ErrorKind::runtime, "cannot write " + path_ + ": " + std::strerror(errno));
+}
 
-  std::unique_ptr<oneapi::tbb::global_control> gc;
-  if (opt.threads > 0)
-    gc = std::make_unique<oneapi::tbb::global_control>(oneapi::tbb::global_control::max_allowed_parallelism,
-                                                       static_cast<std::size_t>(opt.threads));
+RunsFile::~RunsFile() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+void RunsFile::append(const std::string& records, std::uint64_t runs) {
+  std::size_t done = 0;
+  while (done < records.size()) {
+    const ssize_t w = ::write(fd_, records.data() + done, records.size() - done);
+    if (w < 0 && errno == EINTR) continue;
+    if (w <= 0) throw Error(ErrorKind::runtime, "write to " + path_ + " failed: " + std::strerror(errno));
+    done += static_cast<std::size_t>(w);
+  }
+  if (::fdatasync(fd_) != 0) throw Error(ErrorKind::runtime, "sync of " + path_ + " failed: " + std::strerror(errno));
+  next_ += runs;
+}
+
+std::string simulate_block(const Campaign& c, std::uint64_t begin, std::uint64_t end, const RunnerOptions& opt) {
   const std::size_t nc = c.cases.size();
-  constexpr std::uint64_t kBlockRuns = 64;  // records are written and synced per block
-  std::vector<std::string> lines;
-  std::vector<char> done;  // per record of the block: simulated (read through std::atomic_ref)
+  const std::size_t items = static_cast<std::size_t>(end - begin) * nc;
+  std::vector<std::string> lines(items);
+  std::vector<char> done(items, 0);  // per record: simulated (read through std::atomic_ref)
+  // The hand-over of a block to the workers and of each record back, as
+  // atomics in pfmc's own code. oneTBB orders both already, but inside
+  // libtbb.so, which Debian ships uninstrumented: ThreadSanitizer sees only
+  // these (scripts/sanitize.sh). One load and one store per record.
   std::atomic<std::uint64_t> handed{0};
+  handed.store(begin, std::memory_order_release);
+  // A numerical failure is a status inside its record, never an exception.
+  auto one = [&](std::size_t k) {
+    (void)handed.load(std::memory_order_acquire);
+    lines[k] = simulate_record(c, begin + k / nc, k % nc, nullptr, opt.run_timeout_s).dump() + '\n';
+    std::atomic_ref<char>(done[k]).store(1, std::memory_order_release);
+  };
+  if (opt.threads == 1) {
+    for (std::size_t k = 0; k < items; ++k) one(k);  // the serial reference path
+  } else {
+    oneapi::tbb::parallel_for(std::size_t(0), items, one);
+  }
   std::string block;
-  const std::uint64_t started_at = next;
-  while (next < total) {
+  for (std::size_t k = 0; k < items; ++k) {
+    if (std::atomic_ref<char>(done[k]).load(std::memory_order_acquire) != 1)
+      throw Error(ErrorKind::runtime, "internal error: record " + std::to_string(k) + " of a block was not simulated");
+    block += lines[k];
+  }
+  return block;
+}
+
+namespace {
+
+std::unique_ptr<oneapi::tbb::global_control> thread_limit(int threads) {
+  if (threads <= 0) return nullptr;
+  return std::make_unique<oneapi::tbb::global_control>(oneapi::tbb::global_control::max_allowed_parallelism,
+                                                       static_cast<std::size_t>(threads));
+}
+
+void progress_line(const RunsFile& f, double elapsed_s) {
+  const std::uint64_t done = f.next() - f.first(), total = f.end() - f.first();
+  const double rate = elapsed_s > 0.0 ? static_cast<double>(done - f.resumed()) / elapsed_s : 0.0;
+  const double eta = rate > 0.0 ? static_cast<double>(total - done) / rate : 0.0;
+  std::fprintf(stderr, "\r[pfmc] %llu/%llu runs, %.1f runs/s, ETA %.0f s   ", static_cast<unsigned long long>(done),
+               static_cast<unsigned long long>(total), rate, eta);
+  std::fflush(stderr);
+}
+
+}  // namespace
+
+RunnerResult run_campaign(const Campaign& c, const std::string& out_dir, const RunnerOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  RunsFile out(c, out_dir, opt);
+  const auto gc = thread_limit(opt.threads);
+  RunnerResult res;
+  res.runs_resumed = out.resumed();
+  constexpr std::uint64_t kBlockRuns = 64;  // records are written and synced per block
+  while (out.next() < out.end()) {
     if (opt.stop_requested && opt.stop_requested->load() != 0) {
       res.interrupted = true;
       break;
     }
-    const std::uint64_t end = std::min(total, next + kBlockRuns);
-    const std::size_t items = static_cast<std::size_t>(end - next) * nc;
-    lines.assign(items, std::string());
-    done.assign(items, 0);
-    // The hand-over of a block to the workers and of each record back, as
-    // atomics in pfmc's own code. oneTBB orders both already, but inside
-    // libtbb.so, which Debian ships uninstrumented: ThreadSanitizer sees only
-    // these (scripts/sanitize.sh). One load and one store per record.
-    handed.store(next, std::memory_order_release);
-    // A numerical failure is a status inside its record, never an exception.
-    auto one = [&](std::size_t k) {
-      (void)handed.load(std::memory_order_acquire);
-      lines[k] = simulate_record(c, next + k / nc, k % nc, nullptr, opt.run_timeout_s).dump() + '\n';
-      std::atomic_ref<char>(done[k]).store(1, std::memory_order_release);
-    };
-    if (opt.threads == 1) {
-      for (std::size_t k = 0; k < items; ++k) one(k);  // the serial reference path
-    } else {
-      oneapi::tbb::parallel_for(std::size_t(0), items, one);
-    }
-    for (std::size_t k = 0; k < items; ++k)
-      if (std::atomic_ref<char>(done[k]).load(std::memory_order_acquire) != 1)
-        throw Error(ErrorKind::runtime, "internal error: record " + std::to_string(k) + " of a block was not simulated");
-    block.clear();
-    for (const std::string& l : lines) block += l;
-    out.append_and_sync(block);
-    next = end;
-    if (opt.progress)
-      progress_line(next - first, total - first, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
-                    started_at - first);
+    const std::uint64_t end = std::min(out.end(), out.next() + kBlockRuns);
+    out.append(simulate_block(c, out.next(), end, opt), end - out.next());
+    if (opt.progress) progress_line(out, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   }
   if (opt.progress) std::fprintf(stderr, "\n");
-  res.runs_done = next - first;
+  res.runs_done = out.next() - out.first();
   res.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;
 }

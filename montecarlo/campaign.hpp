@@ -143,6 +143,34 @@ struct RunnerResult {
   bool interrupted = false;         ///< stopped by stop_requested before the last run
 };
 
+/// out_dir/runs.jsonl opened for a runner: the header written (through a
+/// temporary name, synced) when the file is absent or empty, or, with
+/// resume, checked against the campaign and cut after its last complete run;
+/// campaign.json written. Records are appended in whole runs and synced.
+class RunsFile {
+ public:
+  RunsFile(const Campaign& c, const std::string& out_dir, const RunnerOptions& opt);
+  RunsFile(const RunsFile&) = delete;
+  RunsFile& operator=(const RunsFile&) = delete;
+  ~RunsFile();
+  std::uint64_t first() const { return first_; }      ///< the first run of the file (of its shard)
+  std::uint64_t end() const { return end_; }          ///< one past the last run to simulate
+  std::uint64_t next() const { return next_; }        ///< the first run not yet in the file
+  std::uint64_t resumed() const { return resumed_; }  ///< runs found at the start
+  /// Appends the records of `runs` whole runs from next(), with one write loop and an fdatasync.
+  void append(const std::string& records, std::uint64_t runs);
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+  std::uint64_t first_ = 0, end_ = 0, next_ = 0, resumed_ = 0;
+};
+
+/// The records of runs [begin, end), every case of each, as runs.jsonl lines
+/// in run order then case order: in parallel with oneTBB, or in a plain loop
+/// when opt.threads is 1. The same bytes either way.
+std::string simulate_block(const Campaign& c, std::uint64_t begin, std::uint64_t end, const RunnerOptions& opt);
+
 /// Runs the campaign into out_dir/runs.jsonl (header line, then one record
 /// per run and case, in run order). The header reaches the disk (written
 /// through a temporary name and synced) before the first run starts, and
