@@ -501,7 +501,8 @@ json build_report(const std::string& dir, const ExecutionInfo& exec, std::uint64
                        {"runs_simulated", exec.runs_simulated},
                        {"simulations_per_s", exec.wall_time_s > 0 ? static_cast<double>(exec.runs_simulated) / exec.wall_time_s : 0.0},
                        {"step_loop_isa", exec.step_loop_isa},
-                       {"run_timeout_s", exec.run_timeout_s}};
+                       {"run_timeout_s", exec.run_timeout_s},
+                       {"mpi_ranks", exec.ranks}};
   rep["provenance"] = prov;
   return rep;
 }

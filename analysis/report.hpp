@@ -21,6 +21,7 @@ struct ExecutionInfo {
   std::uint64_t runs_simulated = 0;  ///< (run, case) simulations by this execution (not resumed)
   std::string step_loop_isa;         ///< instruction set of the step loop's lanes (core/lanes.hpp)
   double run_timeout_s = 0.0;        ///< the wall-clock watchdog of this execution (0: none)
+  int ranks = 1;                     ///< MPI ranks (1: one process); `threads` is per rank
 };
 
 /// Reads dir/runs.jsonl (read_runs_file) and returns the report over its

@@ -36,6 +36,9 @@
 #include "montecarlo/error.hpp"
 #include "montecarlo/folder_lock.hpp"
 #include "montecarlo/merge.hpp"
+#ifdef PFMC_HAVE_MPI
+#include "montecarlo/mpi_runner.hpp"
+#endif
 #include "montecarlo/record_fields.hpp"
 #include "montecarlo/sweep.hpp"
 #include "core/lanes.hpp"
@@ -257,6 +260,9 @@ void keep_old_execution(const std::string& dir, json& rep) {
   }
 }
 
+/// Rank 0 is inside an MPI runner session (the other ranks wait on it).
+bool g_mpi_session_open = false;
+
 /// A signal that came after the last block of runs: stop before the report and figures
 /// (a resume finds nothing to simulate and writes them).
 void stop_if_signalled(const std::string& out) {
@@ -269,7 +275,19 @@ pfmc::RunnerResult run_runner(const pfmc::Campaign& c, const std::string& out, c
   ex.start_time_utc = utc_now();
   pfmc::RunnerOptions o = opt;
   o.stop_requested = &g_stop_signal;
+#ifdef PFMC_HAVE_MPI
+  pfmc::RunnerResult res;
+  if (pfmc::mpi::size() > 1) {
+    g_mpi_session_open = true;
+    res = pfmc::mpi::run_campaign(c, out, o);
+    g_mpi_session_open = false;
+  } else {
+    res = pfmc::run_campaign(c, out, o);
+  }
+  ex.ranks = pfmc::mpi::size();
+#else
   const pfmc::RunnerResult res = pfmc::run_campaign(c, out, o);
+#endif
   if (res.interrupted) throw Interrupted{g_stop_signal.load(), out};
   ex.threads = opt.threads > 0 ? opt.threads : static_cast<int>(std::thread::hardware_concurrency());
   ex.wall_time_s = res.wall_time_s;
@@ -301,7 +319,8 @@ pfmc::Shard parse_shard(const std::string& text) {
 
 json execution_json(const pfmc::ExecutionInfo& ex) {
   return {{"threads", ex.threads},         {"start_time_utc", ex.start_time_utc}, {"wall_time_s", ex.wall_time_s},
-          {"runs_simulated", ex.runs_simulated}, {"step_loop_isa", ex.step_loop_isa}, {"run_timeout_s", ex.run_timeout_s}};
+          {"runs_simulated", ex.runs_simulated}, {"step_loop_isa", ex.step_loop_isa}, {"run_timeout_s", ex.run_timeout_s},
+          {"mpi_ranks", ex.ranks}};
 }
 
 /// A shard's folder gets no report (its runs are not the campaign's): shard.json
@@ -803,7 +822,7 @@ std::string resume_command() {
 }
 }  // namespace
 
-int main(int argc, char** argv) {
+int run_main(int argc, char** argv) {
   // PFMC_SIMD=generic|avx2|avx512 asks for a narrower instruction set of the
   // step loop's vector stages than the widest this processor runs (for
   // checking that records do not depend on it); one it cannot run is ignored.
@@ -822,7 +841,13 @@ int main(int argc, char** argv) {
     app.set_version_flag("--version", "pfmc " + prov["pfmc_version"].get<std::string>() + " (commit " +
                                           prov["git_commit"].get<std::string>() + ", model " +
                                           prov["model_hash"].get<std::string>() + ", step loop " +
-                                          pfmc::lanes::isa_name(pfmc::lanes::kernels(pfmc::step_isa()).isa) + ")");
+                                          pfmc::lanes::isa_name(pfmc::lanes::kernels(pfmc::step_isa()).isa) + ", " +
+#ifdef PFMC_HAVE_MPI
+                                          "MPI runner: " + pfmc::mpi::library_version() +
+#else
+                                          "no MPI runner" +
+#endif
+                                          ")");
   }
 
   std::string validate_file;
@@ -979,4 +1004,18 @@ int main(int argc, char** argv) {
     return report_error(e);
   }
   return kExitBadInput;
+}
+
+int main(int argc, char** argv) {
+#ifdef PFMC_HAVE_MPI
+  // Under mpirun, every rank but 0 serves rank 0's runner; rank 0 is the program.
+  if (pfmc::mpi::launched_by_mpirun() && pfmc::mpi::init(argc, argv) != 0) return pfmc::mpi::serve();
+  const int code = run_main(argc, argv);
+  // A session cut short by an error leaves ranks waiting on rank 0: end them all.
+  if (g_mpi_session_open) pfmc::mpi::abort(code);
+  pfmc::mpi::finish();
+  return code;
+#else
+  return run_main(argc, argv);
+#endif
 }

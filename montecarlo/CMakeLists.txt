@@ -20,3 +20,9 @@ target_include_directories(pfmc_montecarlo PUBLIC ${PROJECT_SOURCE_DIR} PRIVATE 
 target_link_libraries(pfmc_montecarlo
   PUBLIC pfmc::core nlohmann_json::nlohmann_json TBB::tbb
   PRIVATE pfmc_warnings)
+
+if(PFMC_MPI)
+  add_library(pfmc_mpi mpi_runner.cpp)
+  target_link_libraries(pfmc_mpi PUBLIC pfmc_montecarlo MPI::MPI_CXX PRIVATE pfmc_warnings)
+  target_compile_definitions(pfmc_mpi PUBLIC PFMC_HAVE_MPI=1)
+endif()

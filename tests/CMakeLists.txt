@@ -58,6 +58,10 @@ pfmc_test(test_reproduce LABELS campaign)
 pfmc_test(test_interrupt LABELS campaign)
 pfmc_test(test_shards LABELS campaign)
 add_dependencies(test_shards pfmc)
+if(PFMC_MPI)
+  pfmc_test(test_mpi LABELS mpi)
+  add_dependencies(test_mpi pfmc)
+endif()
 # The golden runs once more under each narrower instruction set of the step
 # loop's lanes (where the processor runs it, else under the widest it does).
 foreach(isa generic avx2)
