@@ -316,7 +316,7 @@ TEST(CliSimulate, EveryFormationSizeWritesTheSameBytesOnEveryInstructionSet) {
         if (std::string(pfmc::lanes::isa_name(i)) == isa) runnable = pfmc::lanes::kernels_for(i) != nullptr;
       }
       if (runnable) {
-        EXPECT_NE(version.out.find(std::string("step loop ") + isa + ")"), std::string::npos) << version.out;
+        EXPECT_NE(version.out.find(std::string("step loop ") + isa + ","), std::string::npos) << version.out;  // the MPI field follows
       }
       ASSERT_EQ(r.code, 0) << n << " parafoils, " << isa << ": " << r.err;
       if (summary.empty()) {
