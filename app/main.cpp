@@ -112,7 +112,7 @@ void write_atomic(const fs::path& path, const std::string& content) { pfmc::writ
 /// the run is done; a run that fails leaves no partial file behind.
 class CsvTrajectory final : public pfmc::StepObserver {
  public:
-  explicit CsvTrajectory(const fs::path& dir) : path_(dir / "trajectory.csv"), tmp_(dir / ".trajectory.csv.tmp") {
+  explicit CsvTrajectory(const fs::path& dir) : path_(dir / "trajectory.csv"), tmp_(pfmc::temp_path_for(dir / "trajectory.csv")) {
     out_.open(tmp_, std::ios::binary | std::ios::trunc);
     if (!out_) throw pfmc::Error(pfmc::ErrorKind::runtime, "cannot write " + tmp_.string());
     out_ << "t_s,parafoil,x_m,y_m,z_m,terrain_m,heading_deg,gamma_deg,airspeed_mps,bank_deg,wind_x_mps,wind_y_mps,wind_z_mps,"
@@ -260,9 +260,6 @@ void keep_old_execution(const std::string& dir, json& rep) {
   }
 }
 
-/// Rank 0 is inside an MPI runner session (the other ranks wait on it).
-bool g_mpi_session_open = false;
-
 /// A signal that came after the last block of runs: stop before the report and figures
 /// (a resume finds nothing to simulate and writes them).
 void stop_if_signalled(const std::string& out) {
@@ -278,9 +275,7 @@ pfmc::RunnerResult run_runner(const pfmc::Campaign& c, const std::string& out, c
 #ifdef PFMC_HAVE_MPI
   pfmc::RunnerResult res;
   if (pfmc::mpi::size() > 1) {
-    g_mpi_session_open = true;
     res = pfmc::mpi::run_campaign(c, out, o);
-    g_mpi_session_open = false;
   } else {
     res = pfmc::run_campaign(c, out, o);
   }
@@ -328,7 +323,21 @@ json execution_json(const pfmc::ExecutionInfo& ex) {
 int finish_shard(const std::string& name, const std::string& out, const pfmc::RunnerOptions& opt, std::uint64_t all_runs,
                  std::size_t cases, const pfmc::RunnerResult& res, const pfmc::ExecutionInfo& ex) {
   const json sh = pfmc::shard_json(opt.shard, all_runs);
-  write_atomic(fs::path(out) / "shard.json", json{{"shard", sh}, {"execution", execution_json(ex)}}.dump(2) + "\n");
+  json e = execution_json(ex);
+  // A resumed shard adds this execution to the ones before, so the merged report counts every simulation once.
+  const fs::path file = fs::path(out) / "shard.json";
+  if (res.runs_resumed > 0 && fs::exists(file)) {
+    try {
+      const json old = pfmc::read_json_file(file.string()).value("execution", json::object());
+      e["runs_simulated"] = ex.runs_simulated + old.value("runs_simulated", std::uint64_t{0});
+      e["wall_time_s"] = ex.wall_time_s + old.value("wall_time_s", 0.0);
+      const std::string start = old.value("start_time_utc", std::string());
+      if (!start.empty() && start < ex.start_time_utc) e["start_time_utc"] = start;
+    } catch (const std::exception&) {
+      // an unreadable shard.json only loses the earlier execution figures
+    }
+  }
+  write_atomic(file, json{{"shard", sh}, {"execution", e}}.dump(2) + "\n");
   std::printf("%s: shard %llu/%llu, runs %llu to %llu x %zu cases (%llu resumed), %.1f s -> %s/runs.jsonl; join the shards "
               "with `pfmc merge`\n",
               name.c_str(), static_cast<unsigned long long>(opt.shard.index), static_cast<unsigned long long>(opt.shard.count),
@@ -480,7 +489,8 @@ int cmd_replay(const std::string& dir, const std::string& run_text, const std::s
   // Any run the campaign defines: its configured count, or more if --runs extended it.
   std::uint64_t runs = c.runs;
   if (fs::exists(fs::path(dir) / "runs.jsonl"))
-    runs = std::max(runs, pfmc::read_runs_file(dir, [](const json&) {}, [](const json&) {}).complete_runs);
+    if (const pfmc::RunsFileSummary f = pfmc::read_runs_file(dir, [](const json&) {}, [](const json&) {}); true)
+      runs = std::max(runs, f.first_run + f.complete_runs);  // a shard's runs start at its first
   const std::uint64_t run = parse_count("--run", run_text, 0, runs - 1);
   std::size_t k = 0;
   if (!case_name.empty()) {
@@ -624,6 +634,8 @@ int cmd_compare(const std::vector<std::string>& dirs, const std::string& out_arg
 
 int cmd_export(const std::string& dir, const std::string& out_arg) {
   const std::string out = out_arg.empty() ? (fs::path(dir) / "tables").string() : out_arg;
+  // The input is read first: a mistyped folder gets an error, not a new tables/ folder.
+  pfmc::refuse_shard(pfmc::read_runs_file(dir, [](const json&) {}, [](const json&) {}).header, dir);
   const pfmc::FolderLock lock(out, g_command_line);
   const pfmc::ExportResult r = pfmc::export_tables(dir, out);
   std::printf("%s: %zu rows x %zu columns\n%s: %zu rows x %zu columns\n", r.runs_csv.c_str(), r.runs_rows, r.runs_columns,
@@ -684,8 +696,9 @@ int cmd_sweep(const std::string& file, int threads, const std::string& out_arg, 
   opt.run_timeout_s = run_timeout_s;
   opt.shard = shard;
   pfmc::ExecutionInfo ex;
-  const pfmc::RunnerResult res = run_runner(sw.campaign, out, opt, ex);
+  // Before the runs, beside campaign.json: a folder killed at any moment says it is a sweep's.
   write_atomic(fs::path(out) / "sweep.json", sw.resolved.dump(2) + "\n");
+  const pfmc::RunnerResult res = run_runner(sw.campaign, out, opt, ex);
   if (shard.count > 0) return finish_shard(sw.name, out, opt, sw.campaign.runs, sw.campaign.cases.size(), res, ex);
   return finish_sweep(sw, file, out, ex, res.runs_done, confirm_runs, opt, figures);
 }
@@ -762,6 +775,7 @@ pfmc::ExecutionInfo merged_execution(const pfmc::MergeResult& m) {
       if (!start.empty() && (ex.start_time_utc.empty() || start < ex.start_time_utc)) ex.start_time_utc = start;
       if (ex.step_loop_isa.empty()) ex.step_loop_isa = e.value("step_loop_isa", std::string());
       ex.run_timeout_s = std::max(ex.run_timeout_s, e.value("run_timeout_s", 0.0));
+      ex.ranks = std::max(ex.ranks, e.value("mpi_ranks", 1));
     } catch (const std::exception&) {
       // shard.json is for the execution figures only; the records have been checked
     }
@@ -770,11 +784,12 @@ pfmc::ExecutionInfo merged_execution(const pfmc::MergeResult& m) {
 }
 
 int cmd_merge(const std::vector<std::string>& dirs, const std::string& out, bool figures) {
-  const pfmc::FolderLock lock(out, g_command_line);
-  const pfmc::MergeResult m = pfmc::merge_shards(dirs, out, g_command_line);
+  std::optional<pfmc::FolderLock> lock;
+  const pfmc::MergeResult m = pfmc::merge_shards(dirs, out, g_command_line, [&] { lock.emplace(out, g_command_line); });
   const std::size_t nc = m.header["cases"].size();
-  std::printf("merge: %zu shards of %s, %llu runs x %zu cases, each run once:\n", m.shards.size(),
-              m.header["campaign"].get<std::string>().c_str(), static_cast<unsigned long long>(m.runs), nc);
+  std::printf("merge: %zu shards of %s, %llu runs x %zu cases, each run once%s:\n", m.shards.size(),
+              m.header["campaign"].get<std::string>().c_str(), static_cast<unsigned long long>(m.runs), nc,
+              m.rerun ? " (runs.jsonl was merged already: finishing)" : "");
   for (const pfmc::MergedShard& s : m.shards)
     std::printf("  shard %llu/%llu  runs %llu to %llu  %s\n", static_cast<unsigned long long>(s.index),
                 static_cast<unsigned long long>(s.count), static_cast<unsigned long long>(s.first_run),
@@ -822,18 +837,23 @@ std::string resume_command() {
 }
 }  // namespace
 
-int run_main(int argc, char** argv) {
-  // PFMC_SIMD=generic|avx2|avx512 asks for a narrower instruction set of the
-  // step loop's vector stages than the widest this processor runs (for
-  // checking that records do not depend on it); one it cannot run is ignored.
+/// PFMC_SIMD=generic|avx2|avx512 asks for a narrower instruction set of the
+/// step loop's vector stages than the widest this processor runs (for
+/// checking that records do not depend on it); one it cannot run is ignored.
+/// False, with the message, for a value that names no set.
+bool apply_simd_request() {
   if (const char* want = std::getenv("PFMC_SIMD"); want && *want) {
     pfmc::lanes::Isa isa;
     if (!pfmc::lanes::parse_isa(want, isa)) {
       std::cerr << "error: PFMC_SIMD: expected generic, avx2 or avx512, got \"" << want << "\"\n";
-      return kExitBadInput;
+      return false;
     }
     if (pfmc::lanes::kernels_for(isa)) pfmc::set_step_isa(isa);
   }
+  return true;
+}
+
+int run_main(int argc, char** argv) {
   CLI::App app{"pfmc: Monte Carlo wind-robustness studies of multi-parafoil formations", "pfmc"};
   app.require_subcommand(1);
   {
@@ -1007,12 +1027,13 @@ int run_main(int argc, char** argv) {
 }
 
 int main(int argc, char** argv) {
+  if (!apply_simd_request()) return kExitBadInput;  // every rank: the serving ones simulate too
 #ifdef PFMC_HAVE_MPI
   // Under mpirun, every rank but 0 serves rank 0's runner; rank 0 is the program.
   if (pfmc::mpi::launched_by_mpirun() && pfmc::mpi::init(argc, argv) != 0) return pfmc::mpi::serve();
   const int code = run_main(argc, argv);
   // A session cut short by an error leaves ranks waiting on rank 0: end them all.
-  if (g_mpi_session_open) pfmc::mpi::abort(code);
+  if (pfmc::mpi::session_open()) pfmc::mpi::abort(code);
   pfmc::mpi::finish();
   return code;
 #else

@@ -524,7 +524,7 @@ RunnerResult run_campaign(const Campaign& c, const std::string& out_dir, const R
 void dry_run_campaign(const Campaign& c, const std::string& out_dir, std::uint64_t runs) {
   fs::create_directories(out_dir);
   const fs::path file = fs::path(out_dir) / "inputs.jsonl";
-  const fs::path tmp = fs::path(out_dir) / ".inputs.jsonl.tmp";
+  const fs::path tmp = temp_path_for(file);
   try {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw Error(ErrorKind::runtime, "cannot write " + tmp.string());

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "montecarlo/error.hpp"
+#include "montecarlo/record.hpp"
 
 namespace pfmc {
 
@@ -44,10 +45,11 @@ FolderLock::FolderLock(const std::string& dir, const std::string& command) {
     (void)w;  // the PID is for the message only; the lock itself is held
   }
   // Every pfmc writer of this folder holds this lock and names its
-  // temporaries .NAME.tmp, so any such file now is left from a killed writer.
+  // temporaries .NAME.pfmc-tmp (temp_path_for), so any such file now is left
+  // from a killed writer. Nobody else's files carry that suffix.
   for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
     const std::string name = e.path().filename().string();
-    if (name.size() > 5 && name.front() == '.' && e.path().extension() == ".tmp" && e.is_regular_file(ec))
+    if (name.front() == '.' && e.path().extension() == kTempSuffix && (e.is_regular_file(ec) || e.is_symlink(ec)))
       fs::remove(e.path(), ec);
   }
 }

@@ -11,9 +11,11 @@
 #include <memory>
 #include <sstream>
 
+#include "montecarlo/config.hpp"
 #include "montecarlo/error.hpp"
 #include "montecarlo/folder_lock.hpp"
 #include "montecarlo/record.hpp"
+#include "montecarlo/sweep.hpp"
 
 namespace pfmc {
 
@@ -102,45 +104,83 @@ void copy_range(const fs::path& src, std::uintmax_t from, std::uintmax_t to, int
   }
 }
 
+/// The header keys that must agree across shards: all but the shard and the
+/// build's provenance, of which only the model hash (the simulation code) counts.
+json comparable(const json& header) {
+  json h = header;
+  h.erase("provenance");
+  h["model_hash"] = header["provenance"]["model_hash"];
+  return h;
+}
+
+/// Whether `file` holds exactly `header_line` and then each shard's records, in order.
+bool holds_merge(const fs::path& file, const std::string& header_line, const std::vector<const ShardFile*>& order) {
+  std::uintmax_t want = header_line.size();
+  for (const ShardFile* s : order) want += s->complete_bytes - s->header_bytes;
+  if (fs::file_size(file) != want) return false;
+  std::ifstream f(file, std::ios::binary);
+  std::string got(header_line.size(), '\0');
+  if (!f.read(got.data(), static_cast<std::streamsize>(got.size())) || got != header_line) return false;
+  std::vector<char> a(1 << 20), b(1 << 20);
+  for (const ShardFile* s : order) {
+    std::ifstream in(fs::path(s->shard.dir) / "runs.jsonl", std::ios::binary);
+    in.seekg(static_cast<std::streamoff>(s->header_bytes));
+    for (std::uintmax_t left = s->complete_bytes - s->header_bytes; left > 0;) {
+      const auto n = static_cast<std::streamsize>(std::min<std::uintmax_t>(left, a.size()));
+      if (!in.read(a.data(), n) || !f.read(b.data(), n) || std::memcmp(a.data(), b.data(), static_cast<std::size_t>(n)) != 0)
+        return false;
+      left -= static_cast<std::uintmax_t>(n);
+    }
+  }
+  return true;
+}
+
 }  // namespace
 
-MergeResult merge_shards(const std::vector<std::string>& dirs, const std::string& out_dir, const std::string& command) {
+MergeResult merge_shards(const std::vector<std::string>& dirs, const std::string& out_dir, const std::string& command,
+                         const std::function<void()>& lock_out) {
   if (dirs.empty()) fail("merge: expected the folders of the shards, got none");
   const fs::path out_file = fs::path(out_dir) / "runs.jsonl";
-  if (fs::exists(out_file)) fail(out_file.string() + " already exists: merge into a new --out");
-  std::vector<std::unique_ptr<FolderLock>> locks;  // a shard still running holds its folder's lock
+  std::error_code ec;
+  for (std::size_t k = 0; k < dirs.size(); ++k) {
+    if (!fs::is_directory(dirs[k])) fail(dirs[k] + ": not found (expected the output folder of a shard)");
+    if (fs::equivalent(dirs[k], out_dir, ec)) fail(dirs[k] + ": is the --out of the merge as well as a shard; merge into a new --out");
+    for (std::size_t j = 0; j < k; ++j)
+      if (fs::equivalent(dirs[k], dirs[j], ec)) fail(dirs[k] + ": given twice (as " + dirs[j] + " too)");
+  }
+  // One shard at a time, each locked while it is read (a shard still running
+  // holds its lock): a merge of thousands of shards holds one descriptor, not thousands.
   std::vector<ShardFile> shards;
+  shards.reserve(dirs.size());
   for (const std::string& d : dirs) {
-    if (!fs::is_directory(d)) fail(d + ": not found (expected the output folder of a shard)");
-    std::error_code ec;
-    if (fs::equivalent(d, out_dir, ec)) fail(d + ": is the --out of the merge as well as a shard; merge into a new --out");
-    for (const ShardFile& seen : shards)
-      if (fs::equivalent(d, seen.shard.dir, ec)) fail(d + ": given twice (as " + seen.shard.dir + " too)");
-    locks.push_back(std::make_unique<FolderLock>(d, command));
-    shards.push_back(read_shard(d));
+    const FolderLock lock(d, command);
+    ShardFile s = read_shard(d);
+    if (!shards.empty()) {
+      const ShardFile& ref = shards.front();
+      const json diff = json::diff(comparable(ref.header), comparable(s.header));
+      if (!diff.empty()) {
+        const std::string key = diff[0]["path"].get<std::string>();
+        const json::json_pointer p(key);
+        const auto show = [&](const json& h) { return h.contains(p) ? h.at(p).dump() : std::string("nothing"); };
+        fail(s.shard.dir + ": is not a shard of the campaign in " + ref.shard.dir + ": runs header " +
+             (key == "/model_hash" ? "/provenance/model_hash" : key) + " is " + show(comparable(s.header)) + " here and " +
+             show(comparable(ref.header)) + " there" +
+             (key == "/model_hash" ? " (shards simulated by two versions of the simulation code)" : " (a foreign shard)"));
+      }
+      if (s.runs != ref.runs)
+        fail(s.shard.dir + ": /shard/runs: " + std::to_string(s.runs) + " runs here and " + std::to_string(ref.runs) + " in " +
+             ref.shard.dir + " (every shard must be started with the same --runs)");
+      if (s.campaign_json != ref.campaign_json)
+        fail(s.shard.dir + "/campaign.json: differs from " + ref.shard.dir + "/campaign.json (a foreign shard)");
+      if (s.has_sweep != ref.has_sweep || s.sweep_json != ref.sweep_json)
+        fail(s.shard.dir + "/sweep.json: " + std::string(s.has_sweep ? "differs from" : "missing, unlike") + " " + ref.shard.dir +
+             "/sweep.json (shards of one sweep all hold the same sweep.json)");
+      s.campaign_json.clear();
+      s.sweep_json.clear();
+    }
+    shards.push_back(std::move(s));
   }
   const ShardFile& ref = shards.front();
-  for (const ShardFile& s : shards) {
-    // The whole header but the shard must agree: hashes, seed, cases and the
-    // provenance of the build, so the merged header is the one every shard wrote.
-    const json diff = json::diff(ref.header, s.header);
-    if (!diff.empty()) {
-      const std::string key = diff[0]["path"].get<std::string>();
-      const json::json_pointer p(key);
-      const auto show = [&](const json& h) { return h.contains(p) ? h.at(p).dump() : std::string("nothing"); };
-      fail(s.shard.dir + ": is not a shard of the campaign in " + ref.shard.dir + ": runs header " + key + " is " + show(s.header) +
-           " here and " + show(ref.header) + " there" +
-           (key.rfind("/provenance", 0) == 0 ? " (shards must be run by one pfmc build)" : " (a foreign shard)"));
-    }
-    if (s.runs != ref.runs)
-      fail(s.shard.dir + ": /shard/runs: " + std::to_string(s.runs) + " runs here and " + std::to_string(ref.runs) + " in " +
-           ref.shard.dir + " (every shard must be started with the same --runs)");
-    if (s.campaign_json != ref.campaign_json)
-      fail(s.shard.dir + "/campaign.json: differs from " + ref.shard.dir + "/campaign.json (a foreign shard)");
-    if (s.has_sweep != ref.has_sweep || s.sweep_json != ref.sweep_json)
-      fail(s.shard.dir + "/sweep.json: " + std::string(s.has_sweep ? "differs from" : "missing, unlike") + " " + ref.shard.dir +
-           "/sweep.json (shards of one sweep all hold the same sweep.json)");
-  }
   std::vector<const ShardFile*> order;
   for (const ShardFile& s : shards) order.push_back(&s);
   std::stable_sort(order.begin(), order.end(),
@@ -159,31 +199,50 @@ MergeResult merge_shards(const std::vector<std::string>& dirs, const std::string
   }
   if (covered < ref.runs)
     fail(run_span(covered, ref.runs) + " of the " + std::to_string(ref.runs) + " are in none of the folders given (a shard is missing)");
+  // What the end of the merge reads must load before anything is written.
+  const fs::path ref_dir(ref.shard.dir);
+  if (ref.has_sweep) (void)read_resolved_sweep((ref_dir / "sweep.json").string(), (ref_dir / "campaign.json").string());
+  else (void)parse_campaign(read_json_file((ref_dir / "campaign.json").string()), (ref_dir / "campaign.json").string(), ref.shard.dir);
 
-  fs::create_directories(out_dir);
-  const fs::path tmp = fs::path(out_dir) / ".runs.jsonl.tmp";
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw Error(ErrorKind::runtime, "cannot write " + tmp.string() + ": " + std::strerror(errno));
-  try {
-    const std::string header_line = ref.header.dump() + "\n";
-    if (::write(fd, header_line.data(), header_line.size()) != static_cast<ssize_t>(header_line.size()))
-      throw Error(ErrorKind::runtime, "cannot write " + tmp.string() + ": " + std::strerror(errno));
-    for (const ShardFile* s : order)
-      copy_range(fs::path(s->shard.dir) / "runs.jsonl", s->header_bytes, s->complete_bytes, fd, tmp.string());
-    if (::fsync(fd) != 0) throw Error(ErrorKind::runtime, "sync of " + tmp.string() + " failed: " + std::strerror(errno));
-  } catch (...) {
+  // The header of the first runs: the single-process header when every shard ran on one build.
+  json header = order.front()->header;
+  const std::string header_line = header.dump() + "\n";
+  lock_out();
+  MergeResult r;
+  if (fs::exists(out_file)) {
+    // A merge run again after it stopped past this point finishes it; anything else is another study.
+    if (!holds_merge(out_file, header_line, order))
+      fail(out_file.string() + " already exists and is not the merge of these shards: merge into a new --out");
+    r.rerun = true;
+  } else {
+    for (const fs::directory_entry& e : fs::directory_iterator(out_dir, ec)) {
+      const std::string name = e.path().filename().string();
+      if (name != ".pfmc.lock")
+        fail(out_dir + ": holds files already (" + name + "): merge into a new or empty --out");
+    }
+    const fs::path tmp = temp_path_for(out_file);
+    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC | O_NOFOLLOW, 0644);
+    if (fd < 0) throw Error(ErrorKind::runtime, "cannot write " + tmp.string() + ": " + std::strerror(errno));
+    try {
+      if (::write(fd, header_line.data(), header_line.size()) != static_cast<ssize_t>(header_line.size()))
+        throw Error(ErrorKind::runtime, "cannot write " + tmp.string() + ": " + std::strerror(errno));
+      for (const ShardFile* s : order) {
+        const FolderLock lock(s->shard.dir, command);
+        copy_range(fs::path(s->shard.dir) / "runs.jsonl", s->header_bytes, s->complete_bytes, fd, tmp.string());
+      }
+      if (::fsync(fd) != 0) throw Error(ErrorKind::runtime, "sync of " + tmp.string() + " failed: " + std::strerror(errno));
+    } catch (...) {
+      ::close(fd);
+      fs::remove(tmp, ec);
+      throw;
+    }
     ::close(fd);
-    std::error_code ec;
-    fs::remove(tmp, ec);
-    throw;
+    fs::rename(tmp, out_file);
   }
-  ::close(fd);
-  fs::rename(tmp, out_file);
   write_file_atomic((fs::path(out_dir) / "campaign.json").string(), ref.campaign_json);  // syncs the folder too
   if (ref.has_sweep) write_file_atomic((fs::path(out_dir) / "sweep.json").string(), ref.sweep_json);
 
-  MergeResult r;
-  r.header = ref.header;
+  r.header = header;
   r.runs = ref.runs;
   r.sweep = ref.has_sweep;
   for (const ShardFile* s : order) r.shards.push_back(s->shard);

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,7 @@ struct MergeResult {
   std::uint64_t runs = 0;             ///< runs per case of the whole campaign
   std::vector<MergedShard> shards;    ///< in run order
   bool sweep = false;                 ///< the shards are a sweep's (they hold sweep.json)
+  bool rerun = false;                 ///< out_dir held this merge's runs.jsonl already (a merge run again)
 };
 
 /// Checks that `dirs` are the shards of one campaign and together hold each
@@ -32,9 +34,14 @@ struct MergeResult {
 /// running is refused. Throws Error (bad_input), naming the folder and what
 /// is wrong, for: a folder that is not a shard or does not exist, a shard
 /// that is incomplete (it can be resumed), a shard of another campaign (its
-/// header differs in any key but "shard", or its campaign.json differs),
-/// runs no shard holds, runs two shards hold, and an out_dir that already
-/// holds runs.jsonl or is one of the shards. The caller holds out_dir's lock.
-MergeResult merge_shards(const std::vector<std::string>& dirs, const std::string& out_dir, const std::string& command);
+/// header differs in a key other than "shard" and the build's provenance, or
+/// in the model hash, or its campaign.json differs), runs no shard holds,
+/// runs two shards hold, and an out_dir that is one of the shards, holds
+/// other files, or holds a runs.jsonl that is not this merge's (one that is,
+/// from a merge that stopped after writing it, is kept: the merge finishes).
+/// Nothing is written before every check has passed; `lock_out` is called
+/// then, to take out_dir's lock (it creates the folder).
+MergeResult merge_shards(const std::vector<std::string>& dirs, const std::string& out_dir, const std::string& command,
+                         const std::function<void()>& lock_out);
 
 }  // namespace pfmc

@@ -36,6 +36,7 @@ constexpr std::uint64_t kBlockRuns = 4;
 constexpr std::uint64_t kSyncRuns = 64;
 
 bool g_initialised = false;
+bool g_session_open = false;
 
 void send_text(const std::string& s, int dest, int tag) {
   MPI_Send(s.data(), static_cast<int>(s.size()), MPI_CHAR, dest, tag, MPI_COMM_WORLD);
@@ -130,6 +131,8 @@ class LocalWorker {
 
 }  // namespace
 
+bool session_open() { return g_session_open; }
+
 bool launched_by_mpirun() {
   for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK", "PMI_SIZE"})
     if (std::getenv(v)) return true;
@@ -223,6 +226,7 @@ RunnerResult run_campaign(const Campaign& c, const std::string& out_dir, const R
   const std::string session =
       json{{"campaign", c.resolved}, {"dir", out_dir}, {"threads", opt.threads}, {"run_timeout_s", opt.run_timeout_s}}.dump();
   for (int w = 1; w <= servers; ++w) send_text(session, w, kTagSession);
+  g_session_open = true;  // from here the servers wait on this rank
 
   std::uint64_t handed = out.next();  // the first run not yet handed to anyone
   std::vector<char> idle(static_cast<std::size_t>(servers) + 1, 0);  // per server: told there is no more work
@@ -298,6 +302,7 @@ RunnerResult run_campaign(const Campaign& c, const std::string& out_dir, const R
     if (!progressed) std::this_thread::sleep_for(std::chrono::microseconds(100));
   }
   if (opt.progress) std::fprintf(stderr, "\n");
+  g_session_open = res.interrupted;  // a stopped session may leave blocks out on other ranks
   res.runs_done = out.next() - out.first();
   res.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;

@@ -35,6 +35,10 @@ void finish();
 /// On rank 0, when it ends on an error or a signal: MPI_Abort, so no rank waits forever.
 [[noreturn]] void abort(int code);
 
+/// True while rank 0 is inside a runner session, the other ranks waiting on
+/// it: a program ending then must abort() rather than finish().
+bool session_open();
+
 /// run_campaign() spread over every rank; called on rank 0 only.
 RunnerResult run_campaign(const Campaign& c, const std::string& out_dir, const RunnerOptions& opt);
 

@@ -44,19 +44,23 @@ json run_summary(const json& record, const SummarySource& src) {
   return s;
 }
 
+std::filesystem::path temp_path_for(const std::filesystem::path& target) {
+  return target.parent_path() / ("." + target.filename().string() + kTempSuffix);
+}
+
 void write_file_atomic(const std::string& path, const std::string& text) {
   namespace fs = std::filesystem;
   const fs::path target(path);
   // One fixed temporary per file: every writer of a folder holds its
-  // FolderLock, which also clears temporaries a killed writer left behind.
-  const fs::path tmp = target.parent_path() / ("." + target.filename().string() + ".tmp");
+  // FolderLock, which also clears the temporaries a killed writer left behind.
+  const fs::path tmp = temp_path_for(target);
   const auto fail = [&](const std::string& why) {
     std::error_code ec;
     fs::remove(tmp, ec);  // a failed write leaves nothing behind
     throw Error(ErrorKind::runtime, "cannot write " + path + ": " + why);
   };
   if (fs::is_directory(target)) fail("it is a directory");
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC | O_NOFOLLOW, 0644);
   if (fd < 0) fail(std::strerror(errno));
   std::size_t written = 0;
   while (written < text.size()) {

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <filesystem>
 #include <limits>
 #include <string>
 #include <vector>
@@ -33,7 +34,13 @@ struct SummarySource {
 /// static fields, config_hash, campaign_seed).
 nlohmann::json run_summary(const nlohmann::json& record, const SummarySource& source);
 
-/// Writes `text` to `path` through DIR/.NAME.tmp, synced, renamed into place
+/// The temporary a whole-file write of `target` goes through: DIR/.NAME.pfmc-tmp.
+/// The suffix is pfmc's own, so that the FolderLock can clear the ones a
+/// killed writer left without touching anybody else's files.
+std::filesystem::path temp_path_for(const std::filesystem::path& target);
+inline constexpr const char* kTempSuffix = ".pfmc-tmp";
+
+/// Writes `text` to `path` through temp_path_for(path), synced, renamed into place
 /// and the folder synced: a reader, or the folder after a crash, has either
 /// the old file or the whole new one. The caller holds the folder's
 /// FolderLock. Throws Error (kind runtime) naming the file and the cause.

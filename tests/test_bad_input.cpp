@@ -5,6 +5,7 @@
 // what was already written stays as it was.
 #include <cstdlib>
 #include <filesystem>
+#include <iostream>
 #include <fstream>
 #include <functional>
 #include <sstream>
@@ -487,7 +488,7 @@ void run_all(const std::vector<Maker>& makers, const std::string& tag, std::size
     const Bad b = makers[k](d);
     expect_bad(b, d);
     EXPECT_EQ(slurp(d / "out" / "keep.txt"), "written before\n") << b.what;
-    for (const auto& e : fs::recursive_directory_iterator(d)) EXPECT_NE(e.path().extension(), ".tmp") << b.what << ": " << e.path();
+    for (const auto& e : fs::recursive_directory_iterator(d)) EXPECT_NE(e.path().extension(), ".pfmc-tmp") << b.what << ": " << e.path();
     add_to_corpus(d, tag + std::to_string(k));
     ++count;
   }
@@ -514,6 +515,8 @@ TEST(BadInput, EveryDamagedRunsFileExitsTwoNamingFileLineAndKey) {
 }
 
 TEST(BadInput, TheSuiteHasAtLeastEightyCases) {
+  std::cout << "[ cases ] files " << file_cases().size() << ", command line " << command_cases().size() << ", runs files "
+            << runs_file_cases().size() << "\n";
   EXPECT_GE(file_cases().size() + command_cases().size() + runs_file_cases().size(), 80u);
 }
 
@@ -530,7 +533,7 @@ TEST(BadInput, AFailedReportClobbersNothing) {
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_EQ(slurp(d / "c" / "report.json"), before);
   EXPECT_EQ(slurp(d / "c" / "report.md"), md);
-  for (const auto& e : fs::directory_iterator(d / "c")) EXPECT_NE(e.path().extension(), ".tmp") << e.path();
+  for (const auto& e : fs::directory_iterator(d / "c")) EXPECT_NE(e.path().extension(), ".pfmc-tmp") << e.path();
 }
 
 TEST(BadInput, ATornLastLineIsToleratedAndSaid) {

@@ -125,7 +125,7 @@ void expect_resumes_to_reference(const fs::path& dir, const fs::path& out, const
   EXPECT_TRUE(report_without_execution(out) == reference().report) << what << ": report.json differs from the uninterrupted campaign's";
   for (const auto& e : fs::directory_iterator(out)) {
     const std::string name = e.path().filename().string();
-    EXPECT_FALSE(name.front() == '.' && e.path().extension() == ".tmp") << what << ": " << e.path();
+    EXPECT_FALSE(name.front() == '.' && e.path().extension() == ".pfmc-tmp") << what << ": " << e.path();
   }
 }
 
@@ -209,12 +209,15 @@ TEST(Interrupt, ASecondProcessOnAFolderInUseIsRefusedAndTheFirstFinishesIntact) 
 TEST(Interrupt, TemporariesLeftByAKilledWriterAreClearedByTheNextLockHolder) {
   const fs::path dir = scratch(), out = dir / "out";
   fs::create_directories(out);
-  // The last two are names a campaign never writes itself (an older pfmc put the PID in the name).
-  for (const char* name : {".runs.jsonl.tmp", ".campaign.json.tmp", ".report.json.tmp", ".trajectory.csv.tmp", ".campaign.json.4242.tmp"})
+  // The last two are names a campaign never writes itself.
+  for (const char* name : {".runs.jsonl.pfmc-tmp", ".campaign.json.pfmc-tmp", ".report.json.pfmc-tmp", ".trajectory.csv.pfmc-tmp",
+                           ".inputs.jsonl.pfmc-tmp"})
     std::ofstream(out / name) << "half a file from a killed writer";
   std::ofstream(out / "notes.tmp") << "the user's";
+  std::ofstream(out / ".notes.tmp") << "the user's, hidden";
   std::ofstream(out / ".notes") << "the user's too";
   expect_resumes_to_reference(dir, out, "folder with stale temporaries");
   EXPECT_EQ(slurp(out / "notes.tmp"), "the user's");
+  EXPECT_EQ(slurp(out / ".notes.tmp"), "the user's, hidden");
   EXPECT_EQ(slurp(out / ".notes"), "the user's too");
 }

@@ -174,6 +174,17 @@ TEST(Shards, MergeRefusesMissingDuplicatedForeignIncompleteRunningAndUnshardedFo
   // A shard of another --runs.
   ASSERT_EQ(run("campaign " + kCampaign + " --runs 80 --shard 3/8 --out " + (d / "r80").string(), d).code, 0);
   refused("a shard of another --runs", dirs(d, {"s0", "s1", "s2", "r80"}), {"/shard/runs: 80 runs here and 40"});
+  // A shard whose header names another build (git commit) but the same model hash merges.
+  fs::copy(d / "s3", d / "rebuilt", fs::copy_options::recursive);
+  {
+    std::string text = slurp(d / "rebuilt" / "runs.jsonl");
+    json h = json::parse(text.substr(0, text.find('\n')));
+    h["provenance"]["git_commit"] = "0123456789ab";
+    std::ofstream(d / "rebuilt" / "runs.jsonl", std::ios::binary | std::ios::trunc) << h.dump() << text.substr(text.find('\n'));
+  }
+  const Result rebuilt = run("merge" + dirs(d, {"s0", "s1", "s2", "rebuilt"}) + " --no-figures --out " + (d / "rb").string(), d);
+  EXPECT_EQ(rebuilt.code, 0) << rebuilt.err;
+  EXPECT_TRUE(slurp(d / "rb" / "runs.jsonl") == reference().runs) << "the merged header is shard 0's";
   // A campaign that was not sharded.
   run("campaign " + kCampaign + " --runs 10 --no-figures --out " + (d / "plain").string(), d);  // exit 0, or 3 over its budget
   ASSERT_TRUE(fs::exists(d / "plain" / "runs.jsonl"));
@@ -205,10 +216,24 @@ TEST(Shards, MergeRefusesMissingDuplicatedForeignIncompleteRunningAndUnshardedFo
   // An --out that already holds a campaign.
   const Result again = run("merge" + dirs(d, {"s0", "s1", "s2", "s3"}) + " --no-figures --out " + (d / "plain").string(), d);
   EXPECT_EQ(again.code, 2);
-  EXPECT_NE(again.err.find("already exists: merge into a new --out"), std::string::npos) << again.err;
+  EXPECT_NE(again.err.find("plain/runs.jsonl already exists and is not the merge of these shards"), std::string::npos) << again.err;
+  const std::string plain_runs = slurp(d / "plain" / "runs.jsonl");
+  EXPECT_EQ(slurp(d / "plain" / "runs.jsonl"), plain_runs);
+  fs::create_directories(d / "busy");
+  std::ofstream(d / "busy" / "notes.txt") << "the user's";
+  const Result busy = run("merge" + dirs(d, {"s0", "s1", "s2", "s3"}) + " --no-figures --out " + (d / "busy").string(), d);
+  EXPECT_EQ(busy.code, 2);
+  EXPECT_NE(busy.err.find("holds files already (notes.txt): merge into a new or empty --out"), std::string::npos) << busy.err;
+  EXPECT_FALSE(fs::exists(d / "busy" / "runs.jsonl"));
   const Result fine = run("merge" + dirs(d, {"s0", "s1", "cut", "s3"}) + " --no-figures --out " + (d / "merged").string(), d);
   EXPECT_EQ(fine.code, 0) << fine.err;
   EXPECT_TRUE(slurp(d / "merged" / "runs.jsonl") == reference().runs);
+  // A merge that stopped after its runs.jsonl (here: the report removed) is finished by the same command.
+  fs::remove(d / "merged" / "report.json");
+  const Result rerun = run("merge" + dirs(d, {"s0", "s1", "cut", "s3"}) + " --no-figures --out " + (d / "merged").string(), d);
+  EXPECT_EQ(rerun.code, 0) << rerun.err;
+  EXPECT_NE(rerun.out.find("runs.jsonl was merged already: finishing"), std::string::npos) << rerun.out;
+  EXPECT_TRUE(report_without_execution(d / "merged") == reference().report);
 }
 
 // report, compare and export on one shard would pass a quarter of the runs off as the campaign.

@@ -8,8 +8,11 @@ if [ $# -ne 4 ]; then
   echo "usage: $0 campaign|sweep FILE OUT SHARDS" >&2
   exit 2
 fi
+case $4 in '' | *[!0-9]* | 0) echo "$0: SHARDS: expected a whole number above 0, got '$4'" >&2; exit 2 ;; esac
 here=$(cd "$(dirname "$0")" && pwd)
 export VERB=$1 FILE OUT SHARDS=$4 PFMC=${PFMC:-pfmc} EXTRA=${EXTRA:-}
+# A binary given by path must still be found once the jobs start in OUT.
+case $PFMC in */*) PFMC=$(realpath "$PFMC") ;; esac
 FILE=$(realpath "$2")
 OUT=$(realpath -m "$3")
 mkdir -p "$OUT"
