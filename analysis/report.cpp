@@ -495,16 +495,20 @@ json build_report(const std::string& dir, const ExecutionInfo& exec, std::uint64
   if (fs::exists(stop_file)) rep["stopping"] = read_stopping_file(stop_file.string());
   json prov = header["provenance"];
   prov["dispersion_hash"] = header["dispersion_hash"];
-  prov["execution"] = {{"threads", exec.threads},
-                       {"start_time_utc", exec.start_time_utc},
-                       {"wall_time_s", exec.wall_time_s},
-                       {"runs_simulated", exec.runs_simulated},
-                       {"simulations_per_s", exec.wall_time_s > 0 ? static_cast<double>(exec.runs_simulated) / exec.wall_time_s : 0.0},
-                       {"step_loop_isa", exec.step_loop_isa},
-                       {"run_timeout_s", exec.run_timeout_s},
-                       {"mpi_ranks", exec.ranks}};
+  prov["execution"] = execution_json(exec);
   rep["provenance"] = prov;
   return rep;
+}
+
+json execution_json(const ExecutionInfo& exec) {
+  return {{"threads", exec.threads},
+          {"start_time_utc", exec.start_time_utc},
+          {"wall_time_s", exec.wall_time_s},
+          {"runs_simulated", exec.runs_simulated},
+          {"simulations_per_s", exec.wall_time_s > 0 ? static_cast<double>(exec.runs_simulated) / exec.wall_time_s : 0.0},
+          {"step_loop_isa", exec.step_loop_isa},
+          {"run_timeout_s", exec.run_timeout_s},
+          {"mpi_ranks", exec.ranks}};
 }
 
 void write_report(const std::string& dir, const json& report) {

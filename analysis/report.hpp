@@ -32,6 +32,9 @@ struct ExecutionInfo {
 nlohmann::json build_report(const std::string& dir, const ExecutionInfo& exec,
                             std::uint64_t max_runs = std::numeric_limits<std::uint64_t>::max());
 
+/// report.json's provenance.execution (docs/report-schema.md); shard.json holds the same object.
+nlohmann::json execution_json(const ExecutionInfo& exec);
+
 /// Writes dir/report.json and dir/report.md (temporary name, then rename).
 void write_report(const std::string& dir, const nlohmann::json& report);
 

@@ -312,18 +312,12 @@ pfmc::Shard parse_shard(const std::string& text) {
   return s;
 }
 
-json execution_json(const pfmc::ExecutionInfo& ex) {
-  return {{"threads", ex.threads},         {"start_time_utc", ex.start_time_utc}, {"wall_time_s", ex.wall_time_s},
-          {"runs_simulated", ex.runs_simulated}, {"step_loop_isa", ex.step_loop_isa}, {"run_timeout_s", ex.run_timeout_s},
-          {"mpi_ranks", ex.ranks}};
-}
-
 /// A shard's folder gets no report (its runs are not the campaign's): shard.json
 /// records what it ran, for the merged report's execution, and one line says what to do next.
 int finish_shard(const std::string& name, const std::string& out, const pfmc::RunnerOptions& opt, std::uint64_t all_runs,
                  std::size_t cases, const pfmc::RunnerResult& res, const pfmc::ExecutionInfo& ex) {
   const json sh = pfmc::shard_json(opt.shard, all_runs);
-  json e = execution_json(ex);
+  json e = pfmc::execution_json(ex);
   // A resumed shard adds this execution to the ones before, so the merged report counts every simulation once.
   const fs::path file = fs::path(out) / "shard.json";
   if (res.runs_resumed > 0 && fs::exists(file)) {
@@ -488,9 +482,10 @@ int cmd_replay(const std::string& dir, const std::string& run_text, const std::s
   const pfmc::Campaign c = pfmc::parse_campaign(pfmc::read_json_file(cfile.string()), cfile.string(), dir);
   // Any run the campaign defines: its configured count, or more if --runs extended it.
   std::uint64_t runs = c.runs;
-  if (fs::exists(fs::path(dir) / "runs.jsonl"))
-    if (const pfmc::RunsFileSummary f = pfmc::read_runs_file(dir, [](const json&) {}, [](const json&) {}); true)
-      runs = std::max(runs, f.first_run + f.complete_runs);  // a shard's runs start at its first
+  if (fs::exists(fs::path(dir) / "runs.jsonl")) {
+    const pfmc::RunsFileSummary f = pfmc::read_runs_file(dir, [](const json&) {}, [](const json&) {});
+    runs = std::max(runs, f.first_run + f.complete_runs);  // a shard's runs start at its first
+  }
   const std::uint64_t run = parse_count("--run", run_text, 0, runs - 1);
   std::size_t k = 0;
   if (!case_name.empty()) {
